@@ -1,0 +1,199 @@
+"""The leg as a Pinocchio model, seen in the paper's coordinates.
+
+Paper coordinates (MODEL_NOTES): ``q = [xA, zA, th1, th12, th23, thr]`` with thr the absolute
+wheel angle. Pinocchio coordinates are the joint angles of the URDF chain
+``[x_A, z_A, foot, ankle, knee, hip]``. The two are related by a constant affine map
+
+    q_pin = T q + c,   v_pin = T v,   H = T^T H_pin T,   Q = T^T tau_pin,
+
+so every quantity here is computed by Pinocchio and returned in paper coordinates.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from scipy.optimize import brentq
+
+from ..params import Params, load_params
+from .urdf import JOINT_NAMES, POINT_FRAMES, urdf_from_body
+
+__all__ = ["Leg", "load_leg", "T_PIN", "C_PIN", "GAMMA_Q"]
+
+# q_pin = T q + c (see body/urdf.py for the link frames this follows from)
+T_PIN = np.array([
+    [1, 0, 0, 0, 0, 0],     # x_A
+    [0, 1, 0, 0, 0, 0],     # z_A
+    [0, 0, -1, 0, 0, 0],    # foot   = -th1            (psi1 = pi + foot = pi - th1)
+    [0, 0, 0, 1, 0, 0],     # ankle  = th12            (psi2 = th12 - th1)
+    [0, 0, 0, 0, 1, 0],     # knee   = th23 - pi       (psi3 = th12 + th23 - th1 - pi)
+    [0, 0, 1, -1, -1, 1],   # hip    = thr - psi3      (wheel relative to thigh)
+], dtype=float)
+C_PIN = np.array([0.0, 0.0, 0.0, 0.0, -math.pi, math.pi])
+T_INV = np.linalg.inv(T_PIN)
+#: gradient of the contact constraint gamma = [xA, zA] in paper coordinates (constant)
+GAMMA_Q = np.eye(2, 6)
+
+
+class Leg:
+    """A leg model: constant Pinocchio model plus its parameters; no per-call state is kept
+    except Pinocchio's workspace ``data`` (create one Leg per thread or process)."""
+
+    def __init__(self, params: Params, urdf_path: str | Path | None = None):
+        self.params = params
+        if urdf_path is None:
+            self.urdf_text = urdf_from_body(params.body)
+            self.model = pin.buildModelFromXML(self.urdf_text)
+        else:
+            self.urdf_text = Path(urdf_path).read_text()
+            self.model = pin.buildModelFromUrdf(str(urdf_path))
+        self.urdf_path = None if urdf_path is None else str(urdf_path)
+        self.model.gravity.linear = np.array([0.0, 0.0, -params.body.gravity])
+        self._check_structure()
+        self.data = self.model.createData()
+        self.frame_ids = {n: self.model.getFrameId(n) for n in POINT_FRAMES}
+        self.foot_joint = self.model.getJointId("foot")
+        self.mass = float(sum(I.mass for I in self.model.inertias))
+        self.kB, self.kC = params.kB, params.kC
+        self.alpha12, self.alpha23 = params.springs.alpha12, params.springs.alpha23
+        self.springs_in_energy = params.readings.energy_includes_springs
+
+    def _check_structure(self) -> None:
+        names = tuple(self.model.names[1:])
+        if names != JOINT_NAMES or self.model.nq != 6 or self.model.nv != 6:
+            raise ValueError(f"urdf: joints are {names} (nq={self.model.nq}); allowed: the "
+                             f"chain {JOINT_NAMES} of 1-DoF joints (see body/urdf.py)")
+        for n in POINT_FRAMES:
+            if not self.model.existFrame(n):
+                raise ValueError(f"urdf: frame {n!r} missing; allowed: a URDF with frames "
+                                 f"{POINT_FRAMES}")
+
+    # ---------------------------------------------------------------- coordinate maps
+    @staticmethod
+    def to_pin(q: np.ndarray, v: np.ndarray | None = None):
+        """Paper -> Pinocchio coordinates."""
+        qp = T_PIN @ q + C_PIN
+        return qp if v is None else (qp, T_PIN @ v)
+
+    @staticmethod
+    def from_pin(qp: np.ndarray, vp: np.ndarray | None = None):
+        """Pinocchio -> paper coordinates."""
+        q = T_INV @ (qp - C_PIN)
+        return q if vp is None else (q, T_INV @ vp)
+
+    # ---------------------------------------------------------------- dynamics terms
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """H(q) in paper coordinates [kg, kg m, kg m^2]."""
+        M = pin.crba(self.model, self.data, self.to_pin(q))
+        M = np.triu(M) + np.triu(M, 1).T
+        return T_PIN.T @ M @ T_PIN
+
+    def nonlinear_effects(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """C(q, v) + gravity term in paper coordinates (H qdd + this = Q_springs+controls)."""
+        qp, vp = self.to_pin(q, v)
+        return T_PIN.T @ pin.nonLinearEffects(self.model, self.data, qp, vp)
+
+    def spring_torques(self, q: np.ndarray) -> np.ndarray:
+        """Generalized spring forces (2) in paper coordinates [N m]."""
+        Q = np.zeros(6)
+        Q[3] = -self.kB * (q[3] - self.alpha12)
+        Q[4] = -self.kC * (q[4] - self.alpha23)
+        return Q
+
+    # ---------------------------------------------------------------- energy
+    def gravity_energy(self, q: np.ndarray) -> float:
+        """m g z_G, zero of gravity at z = 0 [J]."""
+        return float(pin.computePotentialEnergy(self.model, self.data, self.to_pin(q)))
+
+    def spring_energy(self, q: np.ndarray) -> float:
+        """Energy stored in the two torsional springs [J]."""
+        return 0.5 * (self.kB * (q[3] - self.alpha12) ** 2 + self.kC * (q[4] - self.alpha23) ** 2)
+
+    def potential_energy(self, q: np.ndarray) -> float:
+        """U: gravity, plus the springs unless the reading leaves them out [J]."""
+        u = self.gravity_energy(q)
+        return u + self.spring_energy(q) if self.springs_in_energy else u
+
+    def kinetic_energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        """T = 1/2 v^T H v, the wheel's spin included [J]."""
+        qp, vp = self.to_pin(q, v)
+        return float(pin.computeKineticEnergy(self.model, self.data, qp, vp))
+
+    def energy(self, q: np.ndarray, v: np.ndarray) -> float:
+        """E = T + U, the energy the ground controller regulates [J]."""
+        return self.kinetic_energy(q, v) + self.potential_energy(q)
+
+    # ---------------------------------------------------------------- kinematics
+    def com(self, q: np.ndarray) -> np.ndarray:
+        """(x_G, z_G) [m]."""
+        c = pin.centerOfMass(self.model, self.data, self.to_pin(q), False)
+        return np.array([c[0], c[2]])
+
+    def com_velocity(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """(xdot_G, zdot_G) [m/s]."""
+        qp, vp = self.to_pin(q, v)
+        pin.centerOfMass(self.model, self.data, qp, vp, False)
+        return np.array([self.data.vcom[0][0], self.data.vcom[0][2]])
+
+    def points(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """Positions (x, z) of the tiptoe A, ankle B, knee C and hip D [m]."""
+        pin.framesForwardKinematics(self.model, self.data, self.to_pin(q))
+        out = {}
+        for n, fid in self.frame_ids.items():
+            t = self.data.oMf[fid].translation
+            out[n] = np.array([t[0], t[2]])
+        return out
+
+    def angular_momentum_about_tiptoe(self, q: np.ndarray, v: np.ndarray,
+                                      relative: bool | None = None) -> float:
+        """Pi_A: angular momentum of the whole leg about the tiptoe A [kg m^2/s].
+
+        Positive when a CoM above A moves forward (the y component of r x p, times the
+        ``pi_a_sign`` reading). ``relative`` (default: the ``pi_a`` reading) takes the
+        velocities relative to the moving tiptoe instead of absolute ones.
+        """
+        if relative is None:
+            relative = self.params.readings.pi_a == "relative"
+        qp, vp = self.to_pin(q, v)
+        hg = pin.computeCentroidalMomentum(self.model, self.data, qp, vp)
+        c = self.data.com[0]
+        r = np.array([c[0] - q[0], c[2] - q[1]])          # G - A in (x, z)
+        px, pz = hg.linear[0], hg.linear[2]
+        if relative:
+            px, pz = px - self.mass * v[0], pz - self.mass * v[1]
+        Ly = hg.angular[1] + r[1] * px - r[0] * pz          # y component of (G-A) x p
+        return self.params.readings.pi_a_sign * float(Ly)
+
+    # ---------------------------------------------------------------- configurations
+    def standing_configuration(self) -> np.ndarray:
+        """q with the rest angles, tiptoe at the origin, wheel at 0 and G above A."""
+
+        def dx(th1: float) -> float:
+            return self.com(np.array([0.0, 0.0, th1, self.alpha12, self.alpha23, 0.0]))[0]
+
+        # G above A: scan for the sign change nearest to a flat foot, then refine.
+        grid = np.linspace(-0.5 * math.pi, 0.5 * math.pi, 181)
+        vals = np.array([dx(t) for t in grid])
+        idx = np.nonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))[0]
+        if idx.size == 0:
+            raise ValueError("standing_configuration: no foot angle puts G above A")
+        i = idx[np.argmin(np.abs(grid[idx]))]
+        th1 = brentq(dx, grid[i], grid[i + 1], xtol=1e-14)
+        return np.array([0.0, 0.0, th1, self.alpha12, self.alpha23, 0.0])
+
+    def contact_jacobian(self, q: np.ndarray) -> np.ndarray:
+        """gamma_q for gamma = [xA, zA], from Pinocchio's frame Jacobian at A (2 x 6)."""
+        qp = self.to_pin(q)
+        J = pin.computeFrameJacobian(self.model, self.data, qp, self.frame_ids["A"],
+                                     pin.LOCAL_WORLD_ALIGNED)
+        return J[[0, 2], :] @ T_PIN
+
+
+def load_leg(config: str | Path | Params | None = None, urdf: str | Path | None = None) -> Leg:
+    """Load the leg: parameters from a TOML file (default: the paper) or a Params object,
+    and the URDF generated from them unless a user ``urdf`` path is given."""
+    params = config if isinstance(config, Params) else load_params(config)
+    return Leg(params, urdf)

@@ -1,0 +1,289 @@
+"""A small hybrid-system integrator that knows nothing about legs.
+
+A hybrid system is a set of modes (smooth vector fields) joined by transitions. Each
+transition holds a typed :class:`Guard` (scalar function with a crossing direction), the
+mode it leads to and its reset map with the reset Jacobian. The mode is explicit state.
+
+The integrator steps scipy's ``DOP853`` itself (not ``solve_ivp``) so that events are under
+its control: a guard that sits at zero right after a reset is *disarmed* until it has left
+zero, so the same guard never fires again at once, and a guard crossing is located on the
+step's dense output with Brent's method.
+
+With ``variational=True`` each arc also integrates the first variational equation
+``Phi' = f_x Phi, Phi(t_start) = I``; the arc's ``phi`` is its state transition matrix, and
+each :class:`EventRecord` carries what a saltation matrix needs (f-, f+, g_x, h_x).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Callable, Hashable, Protocol, Sequence
+
+import numpy as np
+from scipy.integrate import DOP853
+from scipy.optimize import brentq
+
+__all__ = ["Guard", "Transition", "Mode", "HybridSystem", "Arc", "EventRecord", "RunStatus",
+           "HybridRun", "run_hybrid"]
+
+Vector = np.ndarray
+
+
+@dataclass(frozen=True)
+class Guard:
+    """A switching surface h(x) = 0 crossed in a given direction.
+
+    ``direction`` = -1 fires when h goes from positive to negative, +1 from negative to
+    positive, 0 either way. ``grad`` returns h_x (None: the analysis differentiates h
+    numerically).
+    """
+
+    name: str
+    fn: Callable[[Vector], float]
+    direction: int
+    grad: Callable[[Vector], Vector] | None = None
+
+    def __post_init__(self):
+        if self.direction not in (-1, 0, 1):
+            raise ValueError(f"Guard {self.name!r}: direction {self.direction!r}; "
+                             f"allowed: -1, 0, +1")
+
+    def __call__(self, x: Vector) -> float:
+        return self.fn(x)
+
+    def crossed(self, h_old: float, h_new: float) -> bool:
+        if self.direction < 0:
+            return h_old > 0.0 >= h_new
+        if self.direction > 0:
+            return h_old < 0.0 <= h_new
+        return (h_old > 0.0 >= h_new) or (h_old < 0.0 <= h_new)
+
+
+def _identity(x: Vector) -> Vector:
+    return x
+
+
+@dataclass(frozen=True)
+class Transition:
+    """Guard + target mode + reset. ``target(x_minus)`` gives the next mode's key; a
+    transition with ``status`` set ends the run with that status instead (a fall)."""
+
+    guard: Guard
+    target: Callable[[Vector], Hashable] | None = None
+    reset: Callable[[Vector], Vector] = _identity
+    reset_jacobian: Callable[[Vector], np.ndarray] | None = None  # None: identity
+    status: "RunStatus | None" = None
+
+
+class Mode(Protocol):
+    """One smooth phase of the hybrid system."""
+
+    key: Hashable
+    transitions: Sequence[Transition]
+    max_duration: float  # s; staying longer ends the run with ``timeout_status``
+    timeout_status: "RunStatus"
+
+    def rhs(self, x: Vector) -> Vector: ...
+
+    def jacobian(self, x: Vector) -> np.ndarray: ...
+
+
+class HybridSystem(Protocol):
+    def mode(self, key: Hashable) -> Mode: ...
+
+
+class RunStatus(str, Enum):
+    """How a hybrid run ended."""
+
+    COMPLETED = "completed"            # the stop rule was met
+    FELL = "fell"                      # a fall guard fired
+    NO_TOUCHDOWN = "no_touchdown"      # flight lasted longer than its bound
+    NO_LIFTOFF = "no_liftoff"          # stance lasted longer than its bound
+    NON_FINITE = "non_finite"          # the state became NaN or infinite
+    TIME_LIMIT = "time_limit"          # t_max reached
+    INTEGRATOR_FAILED = "integrator_failed"
+    SLIDING = "sliding"                # a Filippov sliding mode the system does not model
+
+
+@dataclass
+class Arc:
+    """One smooth piece of a run: mode, step times and states, dense interpolants."""
+
+    mode: Hashable
+    t: np.ndarray
+    x: np.ndarray                              # (len(t), n)
+    interpolants: list = field(repr=False, default_factory=list)
+    phi: np.ndarray | None = None              # state transition matrix over the arc
+
+    @property
+    def t_start(self) -> float:
+        return float(self.t[0])
+
+    @property
+    def t_end(self) -> float:
+        return float(self.t[-1])
+
+    def sample(self, times: np.ndarray, n: int) -> np.ndarray:
+        """States at ``times`` (within the arc) from the dense output, first n components."""
+        out = np.empty((len(times), n))
+        k = 0
+        for i, ti in enumerate(times):
+            while k < len(self.interpolants) - 1 and ti > self.interpolants[k].t_max:
+                k += 1
+            out[i] = self.interpolants[k](ti)[:n] if self.interpolants else self.x[-1, :n]
+        return out
+
+
+@dataclass(frozen=True)
+class EventRecord:
+    """A transition that fired: where, what it did, and its saltation ingredients."""
+
+    name: str
+    t: float
+    mode_before: Hashable
+    mode_after: Hashable | None
+    x_minus: np.ndarray
+    x_plus: np.ndarray
+    f_minus: np.ndarray | None = None
+    f_plus: np.ndarray | None = None
+    g_x: np.ndarray | None = None
+    h_x: np.ndarray | None = None
+
+
+@dataclass
+class HybridRun:
+    status: RunStatus
+    arcs: list[Arc]
+    events: list[EventRecord]
+    message: str = ""
+
+    @property
+    def t_end(self) -> float:
+        return self.arcs[-1].t_end if self.arcs else 0.0
+
+    @property
+    def x_end(self) -> np.ndarray:
+        return self.arcs[-1].x[-1]
+
+    @property
+    def mode_end(self) -> Hashable:
+        return self.events[-1].mode_after if self.events else self.arcs[0].mode
+
+
+def _numeric_grad(fn: Callable[[Vector], float], x: Vector) -> Vector:
+    g = np.empty_like(x)
+    for i in range(len(x)):
+        h = 1e-6 * max(1.0, abs(x[i]))
+        xp, xm = x.copy(), x.copy()
+        xp[i] += h
+        xm[i] -= h
+        g[i] = (fn(xp) - fn(xm)) / (2 * h)
+    return g
+
+
+def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float,
+                   atol: float, variational: bool, max_step: float):
+    """Integrate one mode until a guard fires, the mode's time bound or t_stop."""
+    n = len(x0)
+    if variational:
+        def fun(t, y):
+            x = y[:n]
+            A = mode.jacobian(x)
+            return np.concatenate([mode.rhs(x), (A @ y[n:].reshape(n, n)).ravel()])
+        y0 = np.concatenate([x0, np.eye(n).ravel()])
+    else:
+        def fun(t, y):
+            return mode.rhs(y)
+        y0 = np.array(x0, dtype=float)
+    t_bound = min(t_stop, t0 + mode.max_duration)
+    solver = DOP853(fun, t0, y0, t_bound, rtol=rtol, atol=atol, max_step=max_step)
+    guards = [tr.guard for tr in mode.transitions]
+    h_prev = [g(x0) for g in guards]
+    armed = [abs(h) > 1e-12 for h in h_prev]
+    ts, xs, interps = [t0], [y0], []
+    while True:
+        msg = solver.step()
+        if solver.status == "failed":
+            return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, str(msg)
+        t_new, y_new = solver.t, solver.y
+        if not np.all(np.isfinite(y_new)):
+            return ts, xs, interps, None, RunStatus.NON_FINITE, f"state not finite at t={t_new}"
+        dense = solver.dense_output()
+        # earliest crossing among armed guards in this step
+        hit, hit_t = None, math.inf
+        h_new = [g(y_new[:n]) for g in guards]
+        for i, g in enumerate(guards):
+            if not armed[i]:
+                if abs(h_new[i]) > 1e-12:
+                    armed[i] = True
+                    h_prev[i] = h_new[i]
+                continue
+            if g.crossed(h_prev[i], h_new[i]):
+                tc = brentq(lambda s: g(dense(s)[:n]), ts[-1], t_new, xtol=1e-15, rtol=4e-16,
+                            maxiter=200)
+                if tc < hit_t:
+                    hit, hit_t = i, tc
+        if hit is not None:
+            y_hit = dense(hit_t)
+            ts.append(hit_t)
+            xs.append(y_hit)
+            interps.append(dense)
+            return ts, xs, interps, hit, None, ""
+        h_prev = h_new
+        ts.append(t_new)
+        xs.append(y_new.copy())
+        interps.append(dense)
+        if solver.status == "finished":
+            if t_new >= t_stop:
+                return ts, xs, interps, None, RunStatus.TIME_LIMIT, ""
+            return ts, xs, interps, None, mode.timeout_status, \
+                f"mode {mode.key!r} lasted longer than {mode.max_duration} s"
+
+
+def run_hybrid(system: HybridSystem, mode_key: Hashable, x0: Vector, *, t0: float = 0.0,
+               t_max: float = math.inf, stop: Callable[[EventRecord], bool] | None = None,
+               rtol: float = 1e-10, atol: float = 1e-10, variational: bool = False,
+               max_step: float = math.inf, max_events: int = 100000) -> HybridRun:
+    """Run from ``(mode_key, x0)`` until ``stop(event)`` is true, a failure, or ``t_max``.
+
+    Returns a :class:`HybridRun`; failures are statuses, never exceptions.
+    """
+    n = len(x0)
+    arcs: list[Arc] = []
+    events: list[EventRecord] = []
+    t, x, key = t0, np.array(x0, dtype=float), mode_key
+    while len(events) < max_events:
+        mode = system.mode(key)
+        ts, ys, interps, hit, status, msg = _integrate_arc(mode, t, x, t_max, rtol, atol,
+                                                           variational, max_step)
+        Y = np.array(ys)
+        arc = Arc(mode=key, t=np.array(ts), x=Y[:, :n], interpolants=interps)
+        if variational:
+            arc.phi = Y[-1, n:].reshape(n, n)
+        arcs.append(arc)
+        if status is not None:
+            return HybridRun(status, arcs, events, msg)
+        tr = mode.transitions[hit]
+        x_minus = Y[-1, :n].copy()
+        t = float(ts[-1])
+        if tr.status is not None:
+            events.append(EventRecord(tr.guard.name, t, key, None, x_minus, x_minus))
+            return HybridRun(tr.status, arcs, events, f"{tr.guard.name} at t={t:.6g} s")
+        x_plus = np.asarray(tr.reset(x_minus), dtype=float)
+        new_key = tr.target(x_minus)
+        rec_kw = {}
+        if variational:
+            new_mode = system.mode(new_key)
+            g = tr.guard
+            rec_kw = dict(
+                f_minus=mode.rhs(x_minus), f_plus=new_mode.rhs(x_plus),
+                g_x=(np.eye(n) if tr.reset_jacobian is None else tr.reset_jacobian(x_minus)),
+                h_x=(g.grad(x_minus) if g.grad is not None else _numeric_grad(g.fn, x_minus)))
+        ev = EventRecord(tr.guard.name, t, key, new_key, x_minus, x_plus, **rec_kw)
+        events.append(ev)
+        x, key = x_plus, new_key
+        if stop is not None and stop(ev):
+            return HybridRun(RunStatus.COMPLETED, arcs, events)
+    return HybridRun(RunStatus.TIME_LIMIT, arcs, events, f"more than {max_events} events")

@@ -1,0 +1,420 @@
+"""Immutable, documented parameter sets loaded from TOML.
+
+Every field carries its unit, bounds and a doc string in ``dataclasses.field(metadata=...)``;
+the loader checks each value against them and names the key, the value and what is allowed.
+Angles are degrees in the TOML files (key suffix ``_deg``) and radians in the objects.
+A sweep changes one value with :func:`replace_path` (``"control.Kv"``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+__all__ = [
+    "ParameterError",
+    "Segment",
+    "Wheel",
+    "Body",
+    "Springs",
+    "Control",
+    "Readings",
+    "Limits",
+    "Params",
+    "load_params",
+    "default_config_path",
+    "replace_path",
+    "params_to_dict",
+]
+
+
+class ParameterError(ValueError):
+    """A parameter file or value that cannot be used; the message names key, value, allowed."""
+
+
+def _p(doc: str, unit: str, lo: float | None = None, hi: float | None = None, *,
+       lo_open: bool = False, deg: bool = False, choices: tuple[str, ...] | None = None):
+    """Field metadata: documentation, unit, bounds (``lo_open`` excludes ``lo``)."""
+    return field(metadata=dict(doc=doc, unit=unit, lo=lo, hi=hi, lo_open=lo_open,
+                               deg=deg, choices=choices))
+
+
+@dataclass(frozen=True)
+class Segment:
+    """A homogeneous bar (foot, shank or thigh)."""
+
+    mass_fraction: float = _p("segment mass / body mass", "1", 0.0, 1.0, lo_open=True)
+    length_fraction: float = _p("segment length / body height", "1", 0.0, 1.0, lo_open=True)
+    radius_of_gyration: float = _p(
+        "radius of gyration about the segment CoM / segment length (bar: 1/sqrt(12))",
+        "1", 0.0, 1.0, lo_open=True)
+    com_fraction: float = _p(
+        "distance of the segment CoM from its proximal-to-ground end / length (bar: 0.5)",
+        "1", 0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class Wheel:
+    """The reaction wheel at the hip D standing for the upper body."""
+
+    mass_fraction: float = _p("wheel mass / body mass", "1", 0.0, 1.0, lo_open=True)
+    inertia: float = _p("moment of inertia J_r about D", "kg m^2", 0.0, None, lo_open=True)
+    radius: float = _p("drawn radius (visual only)", "m", 0.0, None, lo_open=True)
+
+
+@dataclass(frozen=True)
+class Body:
+    """Anthropometry: whole-body mass and height and the per-segment fractions."""
+
+    name: str = _p("name of the anthropometric table", "-")
+    mass: float = _p("body mass m_b", "kg", 0.0, None, lo_open=True)
+    height: float = _p("body height l_b", "m", 0.0, None, lo_open=True)
+    gravity: float = _p("gravitational acceleration", "m/s^2", 0.0, None)
+    foot: Segment = _p("segment 1, tiptoe A to ankle B", "-")
+    shank: Segment = _p("segment 2, ankle B to knee C", "-")
+    thigh: Segment = _p("segment 3, knee C to hip D", "-")
+    wheel: Wheel = _p("reaction wheel at D", "-")
+
+    @property
+    def segments(self) -> tuple[Segment, Segment, Segment]:
+        return (self.foot, self.shank, self.thigh)
+
+    def segment_mass(self, i: int) -> float:
+        """Mass of segment i = 1 (foot), 2 (shank), 3 (thigh) [kg]."""
+        return self.segments[i - 1].mass_fraction * self.mass
+
+    def segment_length(self, i: int) -> float:
+        """Length of segment i [m]."""
+        return self.segments[i - 1].length_fraction * self.height
+
+    def segment_inertia(self, i: int) -> float:
+        """Moment of inertia of segment i about its own CoM [kg m^2]."""
+        s = self.segments[i - 1]
+        return self.segment_mass(i) * (s.radius_of_gyration * self.segment_length(i)) ** 2
+
+    @property
+    def wheel_mass(self) -> float:
+        return self.wheel.mass_fraction * self.mass
+
+
+@dataclass(frozen=True)
+class Springs:
+    """Torsional springs (2) at the ankle and the knee."""
+
+    alpha12: float = _p("ankle rest angle (TOML: alpha12_deg)", "rad", 0.0, 2 * math.pi,
+                        lo_open=True, deg=True)
+    alpha23: float = _p("knee rest angle (TOML: alpha23_deg)", "rad", 0.0, 2 * math.pi,
+                        lo_open=True, deg=True)
+    kB: float = _p("ankle spring stiffness k_B", "N m/rad", 0.0, None)
+    kC: float = _p("knee spring stiffness k_C", "N m/rad", 0.0, None)
+
+
+@dataclass(frozen=True)
+class Control:
+    """Gains of the flight laws (3)-(6) and the ground laws (7)-(9)."""
+
+    DB: float = _p("flight ankle damping D_B (3)", "N m s/rad", 0.0, None)
+    DC: float = _p("flight knee damping D_C (4)", "N m s/rad", 0.0, None)
+    P: float = _p("flight hip gain P on the tiptoe position error (5)", "N m/m", None, None)
+    D: float = _p("flight hip gain D on the tiptoe velocity error (5)", "N m s/m", None, None)
+    P_Pi: float = _p("foot-placement gain P_Pi on the angular momentum Pi_A (6)",
+                     "m/(kg m^2/s)", None, None)
+    Kv: float = _p("foot-placement offset K_v (6), sets the locomotion velocity", "m",
+                   -5.0, 5.0)
+    PE: float = _p("ground energy gain P_E (7)-(8)", "N m/J", 0.0, None)
+    E0: float = _p("target mechanical energy E_0", "J", 0.0, None)
+    Pr: float = _p("ground wheel stiffness P_r (9)", "N m/rad", None, None)
+    Dr: float = _p("ground wheel damping D_r (9)", "N m s/rad", None, None)
+    flight_wheel_hold: float = _p(
+        "extra flight hip stiffness on the wheel angle; 0 in the paper (a homotopy aid only)",
+        "N m/rad", 0.0, None)
+
+
+@dataclass(frozen=True)
+class Readings:
+    """Readings of the paper where its text is silent (see docs/paper-comparison.md)."""
+
+    pi_a: str = _p("how Pi_A is computed: 'absolute' velocities about the moving tiptoe, or "
+                   "velocities 'relative' to the tiptoe", "-",
+                   choices=("absolute", "relative"))
+    pi_a_sign: float = _p("sense of Pi_A: +1 makes forward motion of a CoM above A positive",
+                          "1", -1.0, 1.0)
+    energy_includes_springs: bool = _p("E = T + U_gravity (+ spring energy if true)", "-")
+    swap_spring_stiffness: bool = _p("read Table 2 as k_B = 1300, k_C = 1200 (swap order)", "-")
+    liftoff: str = _p("lift-off rule: 'push_to_pull' (vertical force crosses from pushing to "
+                      "pulling) or 'any_zero' (any zero crossing of the vertical force)", "-",
+                      choices=("push_to_pull", "any_zero"))
+    stance_wheel_angle: str = _p("theta_r in (9): the 'absolute' wheel angle or the 'hip' "
+                                 "angle between wheel and thigh", "-",
+                                 choices=("absolute", "hip"))
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Bounds that turn a run that goes wrong into a status instead of a hang."""
+
+    fall_height: float = _p("the leg has fallen when the hip D or the CoM is below this height",
+                            "m", None, None)
+    max_flight_time: float = _p("no touchdown within this time ends the run", "s", 0.0, None,
+                                lo_open=True)
+    max_stance_time: float = _p("no lift-off within this time ends the run", "s", 0.0, None,
+                                lo_open=True)
+    rtol: float = _p("relative tolerance of the integrator", "1", 0.0, 1e-2, lo_open=True)
+    atol: float = _p("absolute tolerance of the integrator", "state units", 0.0, 1e-2,
+                     lo_open=True)
+
+
+@dataclass(frozen=True)
+class Params:
+    """A complete parameter set."""
+
+    body: Body = _p("anthropometry", "-")
+    springs: Springs = _p("torsional springs", "-")
+    control: Control = _p("control gains", "-")
+    readings: Readings = _p("readings of the paper", "-")
+    limits: Limits = _p("run limits and tolerances", "-")
+    cases: Mapping[str, Mapping[str, float]] = _p(
+        "named cases: dotted-path overrides, e.g. {'A': {'control.Kv': 0.4}}", "-")
+    source: str = _p("file the parameters were read from", "-")
+
+    @property
+    def kB(self) -> float:
+        """Ankle stiffness after the k_B/k_C reading [N m/rad]."""
+        return self.springs.kC if self.readings.swap_spring_stiffness else self.springs.kB
+
+    @property
+    def kC(self) -> float:
+        """Knee stiffness after the k_B/k_C reading [N m/rad]."""
+        return self.springs.kB if self.readings.swap_spring_stiffness else self.springs.kC
+
+    def case(self, name: str) -> "Params":
+        """The parameter set of a named case (A, B, C, ...)."""
+        if name not in self.cases:
+            raise ParameterError(
+                f"case: unknown case {name!r}; allowed: {', '.join(sorted(self.cases))}")
+        p = self
+        for path, value in self.cases[name].items():
+            p = replace_path(p, path, value)
+        return p
+
+
+# ---------------------------------------------------------------------------------------------
+# loading and validation
+
+def default_config_path() -> Path:
+    """The paper's parameter set (Tables 1-3) shipped with the package."""
+    return Path(str(resources.files("hopleg_pin") / "data" / "zelei2019.toml"))
+
+
+def _check_scalar(key: str, value: Any, f: dataclasses.Field) -> Any:
+    md = f.metadata
+    typ = f.type if isinstance(f.type, str) else f.type.__name__
+    if typ == "str":
+        if not isinstance(value, str):
+            raise ParameterError(f"{key}: got {value!r} ({type(value).__name__}); "
+                                 f"allowed: a string")
+        if md.get("choices") and value not in md["choices"]:
+            raise ParameterError(f"{key}: got {value!r}; allowed: one of "
+                                 f"{', '.join(repr(c) for c in md['choices'])}")
+        return value
+    if typ == "bool":
+        if not isinstance(value, bool):
+            raise ParameterError(f"{key}: got {value!r}; allowed: true or false")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(f"{key}: got {value!r} ({type(value).__name__}); "
+                             f"allowed: a number in {md['unit']}")
+    v = float(value)
+    unit = "deg" if md.get("deg") else md["unit"]
+    if not math.isfinite(v):
+        raise ParameterError(f"{key}: got {value!r}; allowed: a finite number in {unit}")
+    if md.get("deg"):
+        v = math.radians(v)
+    lo, hi = md.get("lo"), md.get("hi")
+    conv = math.degrees if md.get("deg") else (lambda x: x)
+    if lo is not None and (v < lo or (md.get("lo_open") and v == lo)):
+        rel = ">" if md.get("lo_open") else ">="
+        raise ParameterError(f"{key}: got {value!r}; allowed: {rel} {conv(lo):g} {unit}")
+    if hi is not None and v > hi:
+        raise ParameterError(f"{key}: got {value!r}; allowed: <= {conv(hi):g} {unit}")
+    return v
+
+
+def _build(cls, table: Mapping[str, Any], prefix: str):
+    if not isinstance(table, Mapping):
+        raise ParameterError(f"{prefix}: got {table!r}; allowed: a table")
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    toml_names = {(f"{n}_deg" if f.metadata.get("deg") else n): n for n, f in fields.items()}
+    unknown = set(table) - set(toml_names)
+    if unknown:
+        k = sorted(unknown)[0]
+        raise ParameterError(f"{prefix}.{k}: unknown key; allowed keys in [{prefix}]: "
+                             f"{', '.join(sorted(toml_names))}")
+    missing = set(toml_names) - set(table)
+    if missing:
+        k = sorted(missing)[0]
+        raise ParameterError(f"{prefix}.{k}: missing; every key of [{prefix}] is required "
+                             f"({fields[toml_names[k]].metadata['doc']}, "
+                             f"{fields[toml_names[k]].metadata['unit']})")
+    kwargs = {}
+    for tkey, name in toml_names.items():
+        f = fields[name]
+        sub = _NESTED.get(cls, {}).get(name)
+        if sub is not None:
+            kwargs[name] = _build(sub, table[tkey], f"{prefix}.{tkey}")
+        else:
+            kwargs[name] = _check_scalar(f"{prefix}.{tkey}", table[tkey], f)
+    return cls(**kwargs)
+
+
+_NESTED = {Body: {"foot": Segment, "shank": Segment, "thigh": Segment, "wheel": Wheel}}
+
+
+def _check_body(body: Body) -> None:
+    total = sum(s.mass_fraction for s in body.segments) + body.wheel.mass_fraction
+    if abs(total - 1.0) > 1e-6:
+        raise ParameterError(
+            f"body.*.mass_fraction: foot + shank + thigh + wheel = {total:.6f}; "
+            f"allowed: they must add up to 1 (within 1e-6)")
+    leg = sum(s.length_fraction for s in body.segments)
+    if leg >= 1.0:
+        raise ParameterError(f"body.*.length_fraction: foot + shank + thigh = {leg:.4f}; "
+                             f"allowed: < 1 (the leg is shorter than the body)")
+
+
+def _parse_cases(raw: Any, base: "Params") -> dict[str, dict[str, float]]:
+    if not isinstance(raw, Mapping):
+        raise ParameterError(f"cases: got {raw!r}; allowed: a table of named cases")
+    cases: dict[str, dict[str, float]] = {}
+    for name, overrides in raw.items():
+        if not isinstance(overrides, Mapping):
+            raise ParameterError(f"cases.{name}: got {overrides!r}; allowed: a table of "
+                                 f"dotted-path overrides such as Kv = 0.4 under [cases.{name}.control]")
+        flat = _flatten(overrides)
+        for path, value in flat.items():
+            replace_path(base, path, value, key=f"cases.{name}.{path}")  # validates
+        cases[name] = flat
+    return cases
+
+
+def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        p = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(_flatten(v, p + "."))
+        else:
+            out[p] = v
+    return out
+
+
+def params_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Params:
+    """Build and validate a :class:`Params` from the parsed TOML tables."""
+    sections = {"body": Body, "springs": Springs, "control": Control, "readings": Readings,
+                "limits": Limits}
+    unknown = set(data) - set(sections) - {"cases"}
+    if unknown:
+        k = sorted(unknown)[0]
+        raise ParameterError(f"{k}: unknown table; allowed tables: "
+                             f"{', '.join(sorted(sections))}, cases")
+    built = {}
+    for name, cls in sections.items():
+        if name not in data:
+            raise ParameterError(f"{name}: missing table [{name}] in {source}")
+        built[name] = _build(cls, data[name], name)
+    _check_body(built["body"])
+    p = Params(**built, cases={}, source=source)
+    cases = _parse_cases(data.get("cases", {}), p)
+    return dataclasses.replace(p, cases=cases)
+
+
+def load_params(config: str | Path | None = None) -> Params:
+    """Load a parameter file (default: the paper's Tables 1-3)."""
+    path = Path(config) if config is not None else default_config_path()
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise ParameterError(f"config: cannot read {str(path)!r}: {e.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ParameterError(f"config: {str(path)!r} is not valid TOML: {e}") from None
+    return params_from_dict(data, source=str(path))
+
+
+def _field(obj: Any, name: str, key: str) -> dataclasses.Field:
+    for f in dataclasses.fields(obj):
+        if f.name == name:
+            return f
+    names = [(f"{f.name}") for f in dataclasses.fields(obj)]
+    raise ParameterError(f"{key}: unknown parameter {name!r}; allowed: {', '.join(names)}")
+
+
+def replace_path(p: Params, path: str, value: Any, *, key: str | None = None) -> Params:
+    """Return a copy of ``p`` with the value at ``path`` (e.g. ``control.Kv``) replaced.
+
+    Values are in TOML units: a field stored in radians is addressed as ``alpha12_deg``.
+    """
+    key = key or path
+    parts = path.split(".")
+    if not parts or any(not s for s in parts):
+        raise ParameterError(f"{key}: not a dotted parameter path such as control.Kv")
+    if parts[0] in ("cases", "source"):
+        raise ParameterError(f"{key}: cannot be set; allowed: body.*, springs.*, control.*, "
+                             f"readings.*, limits.*")
+
+    def rec(obj: Any, rest: list[str]) -> Any:
+        name = rest[0]
+        deg = name.endswith("_deg")
+        fname = name[:-4] if deg else name
+        f = _field(obj, fname, key)
+        if bool(f.metadata.get("deg")) != deg:
+            want = f"{fname}_deg" if f.metadata.get("deg") else fname
+            raise ParameterError(f"{key}: unknown parameter {name!r}; did you mean {want!r}?")
+        if len(rest) == 1:
+            if dataclasses.is_dataclass(getattr(obj, fname)):
+                raise ParameterError(f"{key}: is a table, not a value")
+            return dataclasses.replace(obj, **{fname: _check_scalar(key, value, f)})
+        child = getattr(obj, fname)
+        if not dataclasses.is_dataclass(child):
+            raise ParameterError(f"{key}: {fname!r} is a value, not a table")
+        return dataclasses.replace(obj, **{fname: rec(child, rest[1:])})
+
+    newp = rec(p, parts)
+    if parts[0] == "body":
+        _check_body(newp.body)
+    return newp
+
+
+def parse_value(text: str) -> Any:
+    """A ``--set`` value as TOML would read it (number, bool or quoted/bare string)."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def params_to_dict(p: Params) -> dict[str, Any]:
+    """The parameter set as TOML-style tables (angles in degrees), e.g. to echo into JSON."""
+
+    def conv(obj: Any) -> Any:
+        out = {}
+        for f in dataclasses.fields(obj):
+            v = getattr(obj, f.name)
+            if dataclasses.is_dataclass(v):
+                out[f.name] = conv(v)
+            elif f.metadata.get("deg"):
+                out[f"{f.name}_deg"] = math.degrees(v)
+            else:
+                out[f.name] = v
+        return out
+
+    d = {k: conv(getattr(p, k)) for k in ("body", "springs", "control", "readings", "limits")}
+    d["cases"] = {k: dict(v) for k, v in p.cases.items()}
+    d["source"] = p.source
+    return d
