@@ -221,7 +221,7 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
                     h_prev[i] = h_new[i]
                 continue
             if g.crossed(h_prev[i], h_new[i]):
-                tc = brentq(lambda s: g(dense(s)[:n]), ts[-1], t_new, xtol=1e-15, rtol=4e-16,
+                tc = brentq(lambda s: g(dense(s)[:n]), ts[-1], t_new, xtol=1e-15, rtol=1e-15,
                             maxiter=200)
                 if tc < hit_t:
                     hit, hit_t = i, tc

@@ -1,0 +1,240 @@
+"""The leg as a hybrid system: flight and stance modes, guards, the impact reset.
+
+State ``x = [q, v]`` in paper coordinates (12 numbers). Modes:
+
+- ``FLIGHT``: the free floating leg (10)/(12) under the flight laws;
+- ``("stance", s12, s23)``: tiptoe pinned (13), the ground laws with the sign state
+  ``s12 = sgn(th12')``, ``s23 = sgn(th23')`` held explicitly; a zero crossing of th12' or
+  th23' is a transition to the stance mode with that sign flipped (g_x = I, f+ != f-).
+
+Transitions: touchdown (zA falls through 0) with the fully inelastic impact from Pinocchio's
+``impulseDynamics`` (r_coeff = 0); lift-off when the vertical ground force crosses from
+pushing to pulling (or any zero crossing, by reading); falls (hip D or CoM below
+``limits.fall_height``) end the run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Hashable, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ..body.leg import C_PIN, T_INV, T_PIN, Leg
+from .control import FlightSignals, Gains, flight_torques, ground_torques, hip_rest_angle
+from .engine import Guard, RunStatus, Transition
+
+__all__ = ["FLIGHT", "LegHybridSystem", "stance_key", "is_stance"]
+
+FLIGHT = "flight"
+
+
+def stance_key(s12: int, s23: int) -> tuple[str, int, int]:
+    return ("stance", int(s12), int(s23))
+
+
+def is_stance(key: Hashable) -> bool:
+    return isinstance(key, tuple) and key[0] == "stance"
+
+
+def _sign(x: float) -> int:
+    return 1 if x >= 0.0 else -1
+
+
+# the 3-D contact of Pinocchio has an empty y row in this planar model; a tiny proximal mu
+# regularises it (mu = 0 gives NaN); its error on v+ and lambda scales with mu (~1e-12 here).
+_PROX_MU = 1e-12
+
+
+class LegHybridSystem:
+    """Flight and stance modes of one leg with one parameter set."""
+
+    def __init__(self, leg: Leg):
+        self.leg = leg
+        self.model = leg.model
+        self.data = leg.model.createData()
+        self.gains = Gains.from_params(leg.params)
+        self.mass = leg.mass
+        self.hip_rest = hip_rest_angle(leg)
+        lim = leg.params.limits
+        self.limits = lim
+        cm = pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, self.model, leg.foot_joint,
+                                      pin.SE3.Identity(), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        self.cmodels = pin.StdVec_RigidConstraintModel()
+        self.cmodels.append(cm)
+        self.cdatas = pin.StdVec_RigidConstraintData()
+        self.cdatas.append(cm.createData())
+        pin.initConstraintDynamics(self.model, self.data, self.cmodels, self.cdatas)
+        self.prox = pin.ProximalSettings(1e-14, _PROX_MU, 10)
+        self.relative_pi = leg.params.readings.pi_a == "relative"
+        self.pi_sign = leg.params.readings.pi_a_sign
+        self._modes: dict[Hashable, "_Mode"] = {}
+        fall = [
+            Transition(Guard("fall_hip", self._hip_height_margin, -1), status=RunStatus.FELL),
+            Transition(Guard("fall_com", self._com_height_margin, -1), status=RunStatus.FELL),
+        ]
+        self._fall = fall
+        touchdown = Transition(Guard("touchdown", lambda x: x[1], -1, grad=_unit(1)),
+                               target=self._stance_after_impact, reset=self.impact,
+                               reset_jacobian=None)
+        self._flight_transitions = (touchdown, *fall)
+
+    # ---------------------------------------------------------------- modes
+    def mode(self, key: Hashable) -> "_Mode":
+        m = self._modes.get(key)
+        if m is None:
+            m = self._make_mode(key)
+            self._modes[key] = m
+        return m
+
+    def _make_mode(self, key: Hashable) -> "_Mode":
+        lim = self.limits
+        if key == FLIGHT:
+            return _Mode(key, self.flight_rhs, self._flight_transitions, lim.max_flight_time,
+                         RunStatus.NO_TOUCHDOWN)
+        if not is_stance(key):
+            raise KeyError(f"unknown mode {key!r}")
+        _, s12, s23 = key
+        direction = -1 if self.leg.params.readings.liftoff == "push_to_pull" else 0
+        trs = (
+            Transition(Guard("liftoff", lambda x: self.stance_accel(x, s12, s23)[1][1],
+                             direction),
+                       target=lambda x: FLIGHT),
+            Transition(Guard("switch_th12", lambda x: x[9], -s12, grad=_unit(9)),
+                       target=lambda x, k=stance_key(-s12, s23): k),
+            Transition(Guard("switch_th23", lambda x: x[10], -s23, grad=_unit(10)),
+                       target=lambda x, k=stance_key(s12, -s23): k),
+            *self._fall,
+        )
+        return _Mode(key, lambda x: self.stance_rhs(x, s12, s23), trs, lim.max_stance_time,
+                     RunStatus.NO_LIFTOFF)
+
+    # ---------------------------------------------------------------- vector fields
+    def flight_signals(self, q: np.ndarray, v: np.ndarray, qp=None, vp=None) -> FlightSignals:
+        """CoM, tiptoe and Pi_A as the flight hip law measures them."""
+        if qp is None:
+            qp, vp = T_PIN @ q + C_PIN, T_PIN @ v
+        hg = pin.computeCentroidalMomentum(self.model, self.data, qp, vp)
+        c = self.data.com[0]
+        px, pz = hg.linear[0], hg.linear[2]
+        rx, rz = c[0] - q[0], c[2] - q[1]
+        if self.relative_pi:
+            # momentum seen from the moving tiptoe: subtract m * v_A
+            Ly = hg.angular[1] + rz * (px - self.mass * v[0]) - rx * (pz - self.mass * v[1])
+        else:
+            Ly = hg.angular[1] + rz * px - rx * pz
+        return FlightSignals(q[0], v[0], c[0], px / self.mass, self.pi_sign * Ly)
+
+    def _spring_tau(self, q: np.ndarray) -> np.ndarray:
+        leg = self.leg
+        return np.array([0.0, 0.0, 0.0, -leg.kB * (q[3] - leg.alpha12),
+                         -leg.kC * (q[4] - leg.alpha23), 0.0])
+
+    def flight_tau(self, x: np.ndarray) -> np.ndarray:
+        """Joint torques (springs + flight laws) in Pinocchio order [N m]."""
+        q, v = x[:6], x[6:]
+        s = self.flight_signals(q, v)
+        return flight_torques(self.gains, v, s, q[5]) + self._spring_tau(q)
+
+    def flight_rhs(self, x: np.ndarray) -> np.ndarray:
+        q, v = x[:6], x[6:]
+        qp, vp = T_PIN @ q + C_PIN, T_PIN @ v
+        s = self.flight_signals(q, v, qp, vp)
+        tau = flight_torques(self.gains, v, s, q[5]) + self._spring_tau(q)
+        a = pin.aba(self.model, self.data, qp, vp, tau)
+        return np.concatenate([v, T_INV @ a])
+
+    def energy(self, x: np.ndarray) -> float:
+        return self.leg.energy(x[:6], x[6:])
+
+    def stance_tau(self, x: np.ndarray, s12: int, s23: int) -> np.ndarray:
+        q, v = x[:6], x[6:]
+        return ground_torques(self.gains, q, v, self.energy(x), s12, s23, self.hip_rest) \
+            + self._spring_tau(q)
+
+    def stance_accel(self, x: np.ndarray, s12: int, s23: int) -> tuple[np.ndarray, np.ndarray]:
+        """(qdd, contact force [Fx, Fz] on the tiptoe, Fz > 0 pushing) in stance."""
+        q, v = x[:6], x[6:]
+        qp, vp = T_PIN @ q + C_PIN, T_PIN @ v
+        tau = self.stance_tau(x, s12, s23)
+        a = pin.constraintDynamics(self.model, self.data, qp, vp, tau, self.cmodels,
+                                   self.cdatas, self.prox)
+        lam = self.data.lambda_c
+        qdd = T_INV @ a
+        qdd[:2] = 0.0
+        return qdd, np.array([lam[0], lam[2]])
+
+    def stance_rhs(self, x: np.ndarray, s12: int, s23: int) -> np.ndarray:
+        qdd, _ = self.stance_accel(x, s12, s23)
+        v = x[6:].copy()
+        v[:2] = 0.0  # f_G (13): the tiptoe is pinned
+        return np.concatenate([v, qdd])
+
+    def contact_force(self, x: np.ndarray, key: Hashable) -> np.ndarray:
+        _, s12, s23 = key
+        return self.stance_accel(x, s12, s23)[1]
+
+    # ---------------------------------------------------------------- impact
+    def impact(self, x: np.ndarray) -> np.ndarray:
+        """Touchdown reset (16): q unchanged, v+ from Pinocchio's impulseDynamics."""
+        q, v = x[:6], x[6:]
+        qp, vp = T_PIN @ q + C_PIN, T_PIN @ v
+        vplus = pin.impulseDynamics(self.model, self.data, qp, vp, self.cmodels, self.cdatas,
+                                    0.0, self.prox)
+        out = np.concatenate([q, T_INV @ vplus])
+        out[6:8] = 0.0  # the tiptoe is at rest (Pinocchio leaves ~1e-12 from its mu)
+        return out
+
+    def impulse(self, x: np.ndarray) -> np.ndarray:
+        """Contact impulse [Px, Pz] of the touchdown at x [N s] (Pz > 0: ground pushes)."""
+        self.impact(x)
+        p = self.data.impulse_c
+        return np.array([p[0], p[2]])
+
+    def _stance_after_impact(self, x_minus: np.ndarray) -> Hashable:
+        xp = self.impact(x_minus)
+        return stance_key(_sign(xp[9]), _sign(xp[10]))
+
+    # ---------------------------------------------------------------- guards
+    def _hip_height_margin(self, x: np.ndarray) -> float:
+        return self.leg.points(x[:6])["D"][1] - self.limits.fall_height
+
+    def _com_height_margin(self, x: np.ndarray) -> float:
+        return self.leg.com(x[:6])[1] - self.limits.fall_height
+
+
+def _unit(i: int):
+    e = np.zeros(12)
+    e[i] = 1.0
+    return lambda x: e
+
+
+@dataclass
+class _Mode:
+    key: Hashable
+    rhs_fn: object
+    transitions: Sequence[Transition]
+    max_duration: float
+    timeout_status: RunStatus
+    jacobian_fn: object = None
+
+    def rhs(self, x: np.ndarray) -> np.ndarray:
+        return self.rhs_fn(x)
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        if self.jacobian_fn is not None:
+            return self.jacobian_fn(x)
+        return _fd_jacobian(self.rhs_fn, x)
+
+
+def _fd_jacobian(f, x: np.ndarray) -> np.ndarray:
+    n = len(x)
+    J = np.empty((n, n))
+    for i in range(n):
+        h = 1e-6 * max(1.0, abs(x[i]))
+        xp, xm = x.copy(), x.copy()
+        xp[i] += h
+        xm[i] -= h
+        J[:, i] = (f(xp) - f(xm)) / (2 * h)
+    return J
