@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
+from types import MappingProxyType
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -287,7 +288,7 @@ def _check_body(body: Body) -> None:
                              f"allowed: < 1 (the leg is shorter than the body)")
 
 
-def _parse_cases(raw: Any, base: "Params") -> dict[str, dict[str, float]]:
+def _parse_cases(raw: Any, base: "Params") -> Mapping[str, Mapping[str, Any]]:
     if not isinstance(raw, Mapping):
         raise ParameterError(f"cases: got {raw!r}; allowed: a table of named cases")
     cases: dict[str, dict[str, float]] = {}
@@ -298,8 +299,8 @@ def _parse_cases(raw: Any, base: "Params") -> dict[str, dict[str, float]]:
         flat = _flatten(overrides)
         for path, value in flat.items():
             replace_path(base, path, value, key=f"cases.{name}.{path}")  # validates
-        cases[name] = flat
-    return cases
+        cases[name] = MappingProxyType(flat)
+    return MappingProxyType(cases)
 
 
 def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -328,7 +329,7 @@ def params_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Params:
             raise ParameterError(f"{name}: missing table [{name}] in {source}")
         built[name] = _build(cls, data[name], name)
     _check_body(built["body"])
-    p = Params(**built, cases={}, source=source)
+    p = Params(**built, cases=MappingProxyType({}), source=source)
     cases = _parse_cases(data.get("cases", {}), p)
     return dataclasses.replace(p, cases=cases)
 

@@ -263,9 +263,6 @@ def test_params_is_frozen():
         p.springs.alpha12 = 1.0
 
 
-@pytest.mark.xfail(strict=True, reason="Params.cases is a plain dict shared by every copy "
-                   "replace_path makes: mutating it changes case() results of all copies "
-                   "(and makes Params unhashable)")
 def test_params_cases_are_immutable():
     p = load_params()
     p2 = replace_path(p, "control.Kv", 0.1)

@@ -165,6 +165,10 @@ class HybridRun:
 
     @property
     def x_end(self) -> np.ndarray:
+        """The final state: after the reset when the run stopped on an event."""
+        if self.events and self.events[-1].t >= self.arcs[-1].t_end and \
+                self.events[-1].mode_after is not None:
+            return self.events[-1].x_plus
         return self.arcs[-1].x[-1]
 
     @property
@@ -184,8 +188,15 @@ def _numeric_grad(fn: Callable[[Vector], float], x: Vector) -> Vector:
 
 
 def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float,
-                   atol: float, variational: bool, max_step: float):
-    """Integrate one mode until a guard fires, the mode's time bound or t_stop."""
+                   atol: float, variational: bool, max_step: float,
+                   just_fired: tuple[str, float] | None = None):
+    """Integrate one mode until a guard fires, the mode's time bound or t_stop.
+
+    ``just_fired`` is (name, side) of the guard whose transition started this arc, side being
+    the sign of h before that crossing: if the guard of that name leaves zero back toward
+    that side, the new vector field sends the state straight back across the surface (a
+    Filippov sliding mode) and the arc ends with SLIDING.
+    """
     n = len(x0)
     if variational:
         def fun(t, y):
@@ -217,20 +228,31 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
         for i, g in enumerate(guards):
             if not armed[i]:
                 if abs(h_new[i]) > 1e-12:
+                    if just_fired is not None and g.name == just_fired[0] and \
+                            h_new[i] * just_fired[1] > 0.0:
+                        # left zero on the side the guard fires toward: the new vector field
+                        # sends the state straight back (a Filippov sliding mode)
+                        return ts, xs, interps, None, RunStatus.SLIDING, \
+                            f"guard {g.name!r} re-crossed right after t={ts[0]:.9g} s " \
+                            f"(sliding on its switching surface)"
                     armed[i] = True
                     h_prev[i] = h_new[i]
                 continue
             if g.crossed(h_prev[i], h_new[i]):
-                tc = brentq(lambda s: g(dense(s)[:n]), ts[-1], t_new, xtol=1e-15, rtol=1e-15,
-                            maxiter=200)
+                try:
+                    tc = brentq(lambda s: g(dense(s)[:n]), ts[-1], t_new, xtol=1e-15,
+                                rtol=1e-15, maxiter=200)
+                except (ValueError, RuntimeError) as e:
+                    return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, \
+                        f"locating {g.name!r} in [{ts[-1]}, {t_new}] failed: {e}"
                 if tc < hit_t:
-                    hit, hit_t = i, tc
+                    hit, hit_t, hit_side = i, tc, math.copysign(1.0, h_prev[i])
         if hit is not None:
             y_hit = dense(hit_t)
             ts.append(hit_t)
             xs.append(y_hit)
             interps.append(dense)
-            return ts, xs, interps, hit, None, ""
+            return ts, xs, interps, (hit, hit_side), None, ""
         h_prev = h_new
         ts.append(t_new)
         xs.append(y_new.copy())
@@ -254,10 +276,12 @@ def run_hybrid(system: HybridSystem, mode_key: Hashable, x0: Vector, *, t0: floa
     arcs: list[Arc] = []
     events: list[EventRecord] = []
     t, x, key = t0, np.array(x0, dtype=float), mode_key
+    fired = None
     while len(events) < max_events:
         mode = system.mode(key)
-        ts, ys, interps, hit, status, msg = _integrate_arc(mode, t, x, t_max, rtol, atol,
-                                                           variational, max_step)
+        ts, ys, interps, hit, status, msg = _integrate_arc(
+            mode, t, x, t_max, rtol, atol, variational, max_step,
+            fired)
         Y = np.array(ys)
         arc = Arc(mode=key, t=np.array(ts), x=Y[:, :n], interpolants=interps)
         if variational:
@@ -265,7 +289,10 @@ def run_hybrid(system: HybridSystem, mode_key: Hashable, x0: Vector, *, t0: floa
         arcs.append(arc)
         if status is not None:
             return HybridRun(status, arcs, events, msg)
+        hit, side = hit
         tr = mode.transitions[hit]
+        # only a switch without reset can slide: after a reset (an impact) going back is normal
+        fired = (tr.guard.name, side) if tr.reset is _identity else None
         x_minus = Y[-1, :n].copy()
         t = float(ts[-1])
         if tr.status is not None:
