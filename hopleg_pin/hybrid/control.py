@@ -18,6 +18,7 @@ thigh. Each law is fixed by its purpose (see tests/test_control.py):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,9 +52,9 @@ class Gains:
                    c.flight_wheel_hold, p.readings.stance_wheel_angle == "hip")
 
 
-@dataclass(frozen=True)
-class FlightSignals:
-    """What the flight hip law measures: CoM, tiptoe and Pi_A."""
+class FlightSignals(NamedTuple):
+    """What the flight hip law measures: CoM, tiptoe and Pi_A (a NamedTuple: it is built
+    in every right-hand-side call)."""
 
     xA: float
     xA_dot: float
@@ -69,9 +70,21 @@ def flight_hip_torque(g: Gains, s: FlightSignals, thr: float) -> float:
     return MD - g.flight_wheel_hold * thr
 
 
-def flight_torques(g: Gains, v: np.ndarray, s: FlightSignals, thr: float) -> np.ndarray:
+def flight_torques(g: Gains, v, s: FlightSignals, thr: float) -> np.ndarray:
     """Control torques in flight, Pinocchio joint order [N m]."""
     return np.array([0.0, 0.0, 0.0, -g.DB * v[3], -g.DC * v[4], flight_hip_torque(g, s, thr)])
+
+
+def ground_torque_values(g: Gains, q, v, E: float, s12: int, s23: int,
+                         hip_rest: float) -> tuple[float, float, float]:
+    """(M_B, M_C, M_D) in stance for the sign state (s12, s23) [N m]."""
+    a = -g.PE * (E - g.E0)
+    if g.wheel_angle_is_hip:
+        th = q[5] + q[2] - q[3] - q[4] + C_PIN[5] - hip_rest
+        thd = v[5] + v[2] - v[3] - v[4]
+    else:
+        th, thd = q[5], v[5]
+    return a * s12, a * s23, -g.Pr * th - g.Dr * thd
 
 
 def wheel_angle(g: Gains, q: np.ndarray, hip_rest: float) -> float:
@@ -84,12 +97,8 @@ def wheel_angle(g: Gains, q: np.ndarray, hip_rest: float) -> float:
 def ground_torques(g: Gains, q: np.ndarray, v: np.ndarray, E: float, s12: int, s23: int,
                    hip_rest: float) -> np.ndarray:
     """Control torques in stance for the sign state (s12, s23) = sgn(th12'), sgn(th23')."""
-    a = -g.PE * (E - g.E0)
-    if g.wheel_angle_is_hip:
-        th, thd = wheel_angle(g, q, hip_rest), v[5] + v[2] - v[3] - v[4]
-    else:
-        th, thd = q[5], v[5]
-    return np.array([0.0, 0.0, 0.0, a * s12, a * s23, -g.Pr * th - g.Dr * thd])
+    MB, MC, MD = ground_torque_values(g, q, v, E, s12, s23, hip_rest)
+    return np.array([0.0, 0.0, 0.0, MB, MC, MD])
 
 
 def hip_rest_angle(leg: Leg) -> float:

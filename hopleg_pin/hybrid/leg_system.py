@@ -15,6 +15,7 @@ pushing to pulling (or any zero crossing, by reading); falls (hip D or CoM below
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Hashable, Sequence
 
@@ -22,7 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..body.leg import C_PIN, T_INV, T_PIN, Leg
-from .control import FlightSignals, Gains, flight_torques, ground_torques, hip_rest_angle
+from .control import FlightSignals, flight_torques, Gains, flight_hip_torque, ground_torque_values, hip_rest_angle
 from .engine import Guard, RunStatus, Transition
 
 __all__ = ["FLIGHT", "LegHybridSystem", "stance_key", "is_stance"]
@@ -111,20 +112,31 @@ class LegHybridSystem:
                      RunStatus.NO_LIFTOFF)
 
     # ---------------------------------------------------------------- vector fields
-    def flight_signals(self, q: np.ndarray, v: np.ndarray, qp=None, vp=None) -> FlightSignals:
+    def _pin_state(self, x: np.ndarray):
+        """(q, v as Python floats, q_pin, v_pin); written out because it runs in every
+        right-hand side (equals Leg.to_pin)."""
+        xl = x.tolist()
+        q, v = xl[:6], xl[6:]
+        qp = np.array([q[0], q[1], -q[2], q[3], q[4] - math.pi,
+                       q[5] + q[2] - q[3] - q[4] + math.pi])
+        vp = np.array([v[0], v[1], -v[2], v[3], v[4], v[5] + v[2] - v[3] - v[4]])
+        return q, v, qp, vp
+
+    def flight_signals(self, q, v, qp=None, vp=None) -> FlightSignals:
         """CoM, tiptoe and Pi_A as the flight hip law measures them."""
         if qp is None:
-            qp, vp = T_PIN @ q + C_PIN, T_PIN @ v
+            qp, vp = T_PIN @ np.asarray(q) + C_PIN, T_PIN @ np.asarray(v)
         hg = pin.computeCentroidalMomentum(self.model, self.data, qp, vp)
-        c = self.data.com[0]
-        px, pz = hg.linear[0], hg.linear[2]
-        rx, rz = c[0] - q[0], c[2] - q[1]
+        cx, _, cz = self.data.com[0].tolist()
+        px, _, pz = hg.linear.tolist()
+        Lg = hg.angular.tolist()[1]
+        rx, rz = cx - q[0], cz - q[1]
         if self.relative_pi:
             # momentum seen from the moving tiptoe: subtract m * v_A
-            Ly = hg.angular[1] + rz * (px - self.mass * v[0]) - rx * (pz - self.mass * v[1])
+            Ly = Lg + rz * (px - self.mass * v[0]) - rx * (pz - self.mass * v[1])
         else:
-            Ly = hg.angular[1] + rz * px - rx * pz
-        return FlightSignals(q[0], v[0], c[0], px / self.mass, self.pi_sign * Ly)
+            Ly = Lg + rz * px - rx * pz
+        return FlightSignals(q[0], v[0], cx, px / self.mass, self.pi_sign * Ly)
 
     def _spring_tau(self, q: np.ndarray) -> np.ndarray:
         leg = self.leg
@@ -133,43 +145,62 @@ class LegHybridSystem:
 
     def flight_tau(self, x: np.ndarray) -> np.ndarray:
         """Joint torques (springs + flight laws) in Pinocchio order [N m]."""
-        q, v = x[:6], x[6:]
-        s = self.flight_signals(q, v)
-        return flight_torques(self.gains, v, s, q[5]) + self._spring_tau(q)
+        q, v, qp, vp = self._pin_state(x)
+        s = self.flight_signals(q, v, qp, vp)
+        return flight_torques(self.gains, v, s, q[5]) + self._spring_tau(np.asarray(q))
 
     def flight_rhs(self, x: np.ndarray) -> np.ndarray:
-        q, v = x[:6], x[6:]
-        qp, vp = T_PIN @ q + C_PIN, T_PIN @ v
-        s = self.flight_signals(q, v, qp, vp)
-        tau = flight_torques(self.gains, v, s, q[5]) + self._spring_tau(q)
-        a = pin.aba(self.model, self.data, qp, vp, tau)
-        return np.concatenate([v, T_INV @ a])
+        q, v, qp, vp = self._pin_state(x)
+        sig = self.flight_signals(q, v, qp, vp)
+        g, leg = self.gains, self.leg
+        tau = np.array([0.0, 0.0, 0.0,
+                        -g.DB * v[3] - leg.kB * (q[3] - leg.alpha12),
+                        -g.DC * v[4] - leg.kC * (q[4] - leg.alpha23),
+                        flight_hip_torque(g, sig, q[5])])
+        a = pin.aba(self.model, self.data, qp, vp, tau).tolist()
+        return np.array([*v, a[0], a[1], -a[2], a[3], a[4], a[5] + a[2] + a[3] + a[4]])
 
     def energy(self, x: np.ndarray) -> float:
-        return self.leg.energy(x[:6], x[6:])
+        """E = T + U (spring energy per the reading) [J]."""
+        return self._energy(*self._pin_state(x))
+
+    def _energy(self, q, v, qp, vp) -> float:
+        leg = self.leg
+        E = pin.computeKineticEnergy(self.model, self.data, qp, vp) + \
+            pin.computePotentialEnergy(self.model, self.data, qp)
+        if leg.springs_in_energy:
+            E += 0.5 * (leg.kB * (q[3] - leg.alpha12) ** 2 + leg.kC * (q[4] - leg.alpha23) ** 2)
+        return E
 
     def stance_tau(self, x: np.ndarray, s12: int, s23: int) -> np.ndarray:
-        q, v = x[:6], x[6:]
-        return ground_torques(self.gains, q, v, self.energy(x), s12, s23, self.hip_rest) \
-            + self._spring_tau(q)
+        """Joint torques (springs + ground laws) in Pinocchio order [N m]."""
+        q, v, qp, vp = self._pin_state(x)
+        return self._stance_tau(q, v, self._energy(q, v, qp, vp), s12, s23)
+
+    def _stance_tau(self, q, v, E: float, s12: int, s23: int) -> np.ndarray:
+        leg = self.leg
+        MB, MC, MD = ground_torque_values(self.gains, q, v, E, s12, s23, self.hip_rest)
+        return np.array([0.0, 0.0, 0.0, MB - leg.kB * (q[3] - leg.alpha12),
+                         MC - leg.kC * (q[4] - leg.alpha23), MD])
 
     def stance_accel(self, x: np.ndarray, s12: int, s23: int) -> tuple[np.ndarray, np.ndarray]:
         """(qdd, contact force [Fx, Fz] on the tiptoe, Fz > 0 pushing) in stance."""
-        q, v = x[:6], x[6:]
-        qp, vp = T_PIN @ q + C_PIN, T_PIN @ v
-        tau = self.stance_tau(x, s12, s23)
+        q, v, qp, vp = self._pin_state(x)
+        tau = self._stance_tau(q, v, self._energy(q, v, qp, vp), s12, s23)
         a = pin.constraintDynamics(self.model, self.data, qp, vp, tau, self.cmodels,
-                                   self.cdatas, self.prox)
-        lam = self.data.lambda_c
-        qdd = T_INV @ a
-        qdd[:2] = 0.0
+                                   self.cdatas, self.prox).tolist()
+        lam = self.data.lambda_c.tolist()
+        # f_G (13): the tiptoe is pinned, its acceleration is exactly zero
+        qdd = np.array([0.0, 0.0, -a[2], a[3], a[4], a[5] + a[2] + a[3] + a[4]])
         return qdd, np.array([lam[0], lam[2]])
 
     def stance_rhs(self, x: np.ndarray, s12: int, s23: int) -> np.ndarray:
         qdd, _ = self.stance_accel(x, s12, s23)
-        v = x[6:].copy()
-        v[:2] = 0.0  # f_G (13): the tiptoe is pinned
-        return np.concatenate([v, qdd])
+        out = np.empty(12)
+        out[:2] = 0.0  # f_G (13): the tiptoe is pinned
+        out[2:6] = x[8:12]
+        out[6:] = qdd
+        return out
 
     def contact_force(self, x: np.ndarray, key: Hashable) -> np.ndarray:
         _, s12, s23 = key
