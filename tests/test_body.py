@@ -240,9 +240,8 @@ def test_angular_momentum_sign_forward_motion_above_A(leg):
 
 
 def test_angular_momentum_conserved_in_free_flight_without_torques():
-    """Independent of Pi_A's formula: with no external torque but gravity, the angular
-    momentum about the CoM is constant in flight; about the moving tiptoe it changes only by
-    d/dt [(G - A) x m vG] terms. Check L_G = Pi_A - (G-A) x m vG is constant."""
+    """With every control off, only gravity acts from outside: the angular momentum about
+    the CoM, L_G = Pi_A - [(G - A) x m v_G]_y, stays constant in flight."""
     from scipy.integrate import solve_ivp
     from hopleg_pin.hybrid.leg_system import LegHybridSystem
     from conftest import conservative_params

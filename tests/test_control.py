@@ -6,7 +6,6 @@ not only at the sign of a formula.
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest
@@ -32,7 +31,7 @@ def energy_rate(system, x, f, h=1e-6):
     return (system.energy(x + h * f) - system.energy(x - h * f)) / (2 * h)
 
 
-def flight_state(leg, rng=None, v=None, dq=None, z=0.5):
+def flight_state(leg, v=None, dq=None, z=0.5):
     q = leg.standing_configuration()
     q[1] = z
     if dq is not None:

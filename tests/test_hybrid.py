@@ -15,7 +15,7 @@ from hopleg_pin.body.leg import GAMMA_Q, T_INV, T_PIN
 from hopleg_pin.hybrid.engine import RunStatus, run_hybrid
 from hopleg_pin.hybrid.leg_system import FLIGHT, LegHybridSystem, is_stance, stance_key
 from hopleg_pin.hybrid.simulate import HOP_KEYS, default_touchdown_state, simulate
-from conftest import conservative_params, params_with, random_state
+from conftest import conservative_params, random_state
 
 G = 9.81
 
