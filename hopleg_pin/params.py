@@ -352,7 +352,7 @@ def _field(obj: Any, name: str, key: str) -> dataclasses.Field:
     for f in dataclasses.fields(obj):
         if f.name == name:
             return f
-    names = [(f"{f.name}") for f in dataclasses.fields(obj)]
+    names = [f.name for f in dataclasses.fields(obj) if f.name not in ("cases", "source")]
     raise ParameterError(f"{key}: unknown parameter {name!r}; allowed: {', '.join(names)}")
 
 

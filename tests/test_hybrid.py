@@ -324,10 +324,6 @@ def test_simulate_hop_records_are_consistent(sim_a):
         assert 0 < h.cmske_ratio < 1
 
 
-@pytest.mark.xfail(strict=True, reason="simulate._hops selects the hop's samples with "
-                   "traj.t <= next touchdown time, which includes the first post-impact "
-                   "sample of the NEXT stance: peak/min vertical force of hop k come from "
-                   "hop k+1's impact state")
 def test_hop_force_statistics_use_own_stance_only(sim_a):
     res = sim_a
     tr = res.trajectory
@@ -365,9 +361,6 @@ def test_fast_forward_start_falls():
     assert "fall" in res.message
 
 
-@pytest.mark.xfail(strict=True, reason="the fall guards fire only on a crossing from "
-                   "above: a run that starts with the CoM and hip already below "
-                   "limits.fall_height (a lying leg) is never reported as FELL")
 def test_lying_start_is_a_fall(leg):
     q = leg.standing_configuration()
     q[2] += 1.3                      # tipped forward until the leg lies near the ground

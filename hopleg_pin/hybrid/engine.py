@@ -187,6 +187,10 @@ def _numeric_grad(fn: Callable[[Vector], float], x: Vector) -> Vector:
     return g
 
 
+def _start_only(t0: float, y0: np.ndarray):
+    return [t0], [y0], []
+
+
 def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float,
                    atol: float, variational: bool, max_step: float,
                    just_fired: tuple[str, float] | None = None):
@@ -212,6 +216,10 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
     solver = DOP853(fun, t0, y0, t_bound, rtol=rtol, atol=atol, max_step=max_step)
     guards = [tr.guard for tr in mode.transitions]
     h_prev = [g(x0) for g in guards]
+    for i, tr in enumerate(mode.transitions):
+        # a failure surface (a fall) already passed at the start: the run is over at once
+        if tr.status is not None and tr.guard.direction * h_prev[i] > 0.0:
+            return _start_only(t0, y0) + ((i, math.copysign(1.0, -h_prev[i])), None, "")
     armed = [abs(h) > 1e-12 for h in h_prev]
     ts, xs, interps = [t0], [y0], []
     while True:

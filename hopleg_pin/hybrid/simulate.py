@@ -203,7 +203,8 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
         T = 0.5 * float(v @ H @ v)
         Tc = cmske(H, v)
         P = system.impulse(x)
-        in_hop = (traj.t >= e0.t) & (traj.t <= e1.t)
+        # the sample at e1.t belongs to the next stance (post-impact): exclude it
+        in_hop = (traj.t >= e0.t) & (traj.t < e1.t)
         st = in_hop & (traj.phase == "stance")
         fl = in_hop & (traj.phase == "flight")
         Fz = traj.contact_force[st, 1]
