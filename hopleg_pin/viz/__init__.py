@@ -1,0 +1,19 @@
+"""Viewer layer: the hopping leg in Meshcat, live or as one offline HTML file.
+
+* :func:`play` — play a trajectory in a live Meshcat viewer at the true time scale (or
+  ``speed`` times it), in a viewer you pass in (e.g. a notebook's ``meshcat.Visualizer``)
+  or in a server started on 127.0.0.1;
+* :func:`export_html` — write one self-contained HTML file with the animation (no server,
+  no network);
+* ``hopleg view`` — the command line (:mod:`hopleg_pin.viz.cli_view`).
+
+Importing this package needs neither a display nor a Meshcat server: meshcat and
+``pinocchio.visualize`` are imported inside the functions.
+"""
+
+from .player import Player, export_html, play
+from .scene import Frames, sample_frames
+from .server import MeshcatServer, ViewerError
+
+__all__ = ["play", "export_html", "Player", "sample_frames", "Frames", "MeshcatServer",
+           "ViewerError"]

@@ -1,0 +1,241 @@
+"""``hopleg view``: simulate the leg and play it in Meshcat, or write one offline HTML file.
+
+Wiring into the main CLI (``hopleg_pin/cli.py``)::
+
+    from .viz import cli_view
+    cli_view.add_parser(subparsers)        # registers "view", sets func=cli_view.main
+    ...
+    return args.func(args)                 # -> int
+
+Run on its own: ``python -m hopleg_pin.viz.cli_view --case A --hops 3``.
+Exit codes: 0 done, 2 bad arguments or parameters, 3 viewer/server unavailable,
+130 interrupted (Ctrl-C).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+__all__ = ["add_parser", "build_parser", "main", "load_trajectory"]
+
+DESCRIPTION = """\
+Simulate the hopping leg and play it in the Meshcat viewer at the true time scale
+(--speed scales it). Starts its own Meshcat server on 127.0.0.1 and prints the URL to open
+(or use a running server with --zmq-url). With --html FILE, writes instead ONE
+self-contained HTML file with the animation, which plays offline in any browser.
+Drawn: foot, shank and thigh (human meshes of example-robot-data, scaled to the segment
+lengths), the reaction wheel with a red spoke, the ground, the CoM (orange), the tiptoe
+path, the phase (foot blue in flight, red in stance) and the impacts (red marks)."""
+
+
+def _add_arguments(p: argparse.ArgumentParser) -> None:
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--hops", type=int, default=None, metavar="N",
+                     help="simulate N hops from the default touchdown state (default 5)")
+    src.add_argument("--orbit", action="store_true",
+                     help="play the periodic orbit of the case (from the analysis layer)")
+    src.add_argument("--trajectory", type=Path, default=None, metavar="FILE",
+                     help="play a saved trajectory (.npz or .csv written by Trajectory.save)")
+    p.add_argument("--case", default=None, metavar="NAME",
+                   help="named parameter case (A, B, C in the paper's set)")
+    p.add_argument("--config", type=Path, default=None, metavar="F",
+                   help="parameter TOML file (default: the paper's set)")
+    p.add_argument("--urdf", type=Path, default=None, metavar="F",
+                   help="user URDF of the leg (same joint and frame names)")
+    p.add_argument("--speed", type=float, default=1.0,
+                   help="playback speed, 1 = true time scale (default 1; 0.5 = half speed)")
+    p.add_argument("--fps", type=float, default=None,
+                   help="frames per second of playback (default 30 live, 60 in --html)")
+    p.add_argument("--loop", action="store_true",
+                   help="repeat until Ctrl-C (with --html: the file loops; it loops anyway)")
+    p.add_argument("--html", type=Path, default=None, metavar="FILE",
+                   help="write one self-contained HTML animation instead of a live viewer")
+    p.add_argument("--zmq-url", default=None, metavar="URL",
+                   help="use the Meshcat server running at URL (e.g. tcp://127.0.0.1:6000)")
+    p.add_argument("--port", type=int, default=None,
+                   help="web port of the server started here (default: first free from 7000)")
+    p.add_argument("--zmq-port", type=int, default=None,
+                   help="ZMQ port of the server started here (default: first free from 6000)")
+    p.add_argument("--no-wait", action="store_true",
+                   help="play at once instead of waiting for a browser to connect")
+    p.add_argument("--no-meshes", action="store_true",
+                   help="draw the segments as boxes instead of the human meshes")
+    p.add_argument("--no-follow", action="store_true",
+                   help="fixed camera instead of following the CoM forward")
+    p.add_argument("--title", default=None, help="title shown in the HTML page")
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register ``view`` on an ``argparse`` subparsers object; sets ``func=main``."""
+    p = subparsers.add_parser("view", help="play the hopping leg in Meshcat, or write HTML",
+                              description=DESCRIPTION,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    _add_arguments(p)
+    p.set_defaults(func=main)
+    return p
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="hopleg view", description=DESCRIPTION,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    _add_arguments(p)
+    return p
+
+
+class _UsageError(ValueError):
+    pass
+
+
+def load_trajectory(path: str | Path):
+    """A Trajectory from a file written by ``Trajectory.save`` (.npz, or .csv: without the
+    event list, which is rebuilt from the phase changes)."""
+    import numpy as np
+
+    from ..hybrid.simulate import Trajectory
+
+    path = Path(path)
+    if not path.is_file():
+        raise _UsageError(f"--trajectory {path}: no such file")
+    if path.suffix == ".csv":
+        import csv
+
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+        if not rows or "phase" not in rows[0]:
+            raise _UsageError(f"--trajectory {path}: not a trajectory CSV (needs t, xA, ..., "
+                              f"phase columns)")
+        qn = ["xA", "zA", "th1", "th12", "th23", "thr"]
+        vn = ["d" + n for n in qn]
+        t = np.array([float(r["t"]) for r in rows])
+        q = np.array([[float(r[n]) for n in qn] for r in rows])
+        v = np.array([[float(r[n]) for n in vn] for r in rows])
+        phase = np.array([r["phase"] for r in rows])
+        energy = np.array([float(r.get("energy", "nan")) for r in rows])
+        F = np.array([[float(r.get("Fx", "nan")), float(r.get("Fz", "nan"))] for r in rows])
+        events = []
+        for i in range(len(t)):
+            if i == 0 and phase[0] == "stance":
+                events.append((float(t[0]), "touchdown"))
+            elif i > 0 and phase[i] != phase[i - 1]:
+                events.append((float(t[i]), "touchdown" if phase[i] == "stance" else "liftoff"))
+        return Trajectory(t, q, v, phase, energy, F, events)
+    try:
+        d = np.load(path, allow_pickle=False)
+        events = [(float(a), str(b)) for a, b in zip(d["event_t"], d["event_name"])]
+        return Trajectory(d["t"], d["q"], d["v"], d["phase"].astype(str), d["energy"],
+                          d["contact_force"], events)
+    except (KeyError, ValueError, OSError) as e:
+        raise _UsageError(f"--trajectory {path}: not a trajectory NPZ ({e})") from None
+
+
+def _orbit(leg, orbit_trajectory):
+    fn = orbit_trajectory
+    if fn is None:
+        try:
+            from .. import analysis
+        except Exception:  # pragma: no cover
+            analysis = None
+        fn = getattr(analysis, "orbit_trajectory", None)
+    if fn is None:
+        raise _UsageError("--orbit: the periodic orbit is not available yet (the analysis "
+                          "layer has no orbit_trajectory); use --hops N")
+    return fn(leg)
+
+
+def main(args=None, *, orbit_trajectory=None, out=None, err=None) -> int:
+    """Run ``hopleg view``. ``args``: an argparse Namespace (from :func:`add_parser`), a
+    list of strings, or None (``sys.argv[1:]``). Returns the exit code; user errors are
+    printed as one line (no traceback)."""
+    out = sys.stdout if out is None else out
+    err = sys.stderr if err is None else err
+    from ..params import ParameterError
+    from .server import HINT, ViewerError
+
+    if args is None or isinstance(args, (list, tuple)):
+        args = build_parser().parse_args(None if args is None else list(args))
+    try:
+        return _main(args, orbit_trajectory, out, err)
+    except ViewerError as e:
+        print(f"hopleg view: error: {e}\n{HINT}", file=err)
+        return 3
+    except (_UsageError, ParameterError) as e:
+        print(f"hopleg view: error: {e}", file=err)
+        return 2
+    except KeyboardInterrupt:
+        print("hopleg view: interrupted", file=err)
+        return 130
+
+
+def _main(args, orbit_trajectory, out, err) -> int:
+    from ..body.leg import Leg, load_leg
+    from .player import export_html, open_viewer, play
+    from .server import close_visualizer
+
+    if not args.speed > 0:
+        raise _UsageError(f"--speed: {args.speed}; allowed: a positive number")
+    if args.fps is not None and not args.fps > 0:
+        raise _UsageError(f"--fps: {args.fps}; allowed: a positive number")
+    hops = 5 if args.hops is None else args.hops
+    if hops < 1:
+        raise _UsageError(f"--hops: {hops}; allowed: an integer >= 1")
+    for opt in ("config", "urdf"):
+        f = getattr(args, opt)
+        if f is not None and not Path(f).is_file():
+            raise _UsageError(f"--{opt} {f}: no such file")
+    if args.html is not None and args.html.is_dir():
+        raise _UsageError(f"--html {args.html}: is a directory; allowed: a file path")
+
+    vis = server = None
+    try:
+        if args.html is None:        # fail fast, before a possibly long simulation
+            vis, server, url = open_viewer(zmq_url=args.zmq_url, port=args.port,
+                                           zmq_port=args.zmq_port)
+            print(f"Meshcat viewer: {url}", file=out, flush=True)
+        base = load_leg(args.config, args.urdf)
+        leg = Leg(base.params.case(args.case), base.urdf_path) if args.case else base
+        what = f"case {args.case}" if args.case else "the default parameters"
+        if args.trajectory is not None:
+            traj = load_trajectory(args.trajectory)
+            print(f"trajectory {args.trajectory}: t = {traj.t[0]:.3f} .. {traj.t[-1]:.3f} s",
+                  file=out)
+        elif args.orbit:
+            traj = _orbit(leg, orbit_trajectory)
+            print(f"periodic orbit of {what}", file=out)
+        else:
+            from ..hybrid.simulate import simulate
+
+            try:
+                res = simulate(leg, hops=hops)
+            except ValueError as e:
+                raise _UsageError(str(e)) from None
+            traj = res.trajectory
+            print(f"simulated {what}: {len(res.hops)} complete hop(s), "
+                  f"t = 0 .. {traj.t[-1]:.3f} s, status {res.status.value}"
+                  + (f" ({res.message})" if res.message else ""), file=out, flush=True)
+        title = args.title or (f"hopleg: {what}" + (", periodic orbit" if args.orbit else ""))
+        if args.html is not None:
+            path = export_html(traj, args.html, leg=leg, speed=args.speed,
+                               fps=args.fps or 60.0, loop=True, title=title,
+                               follow=not args.no_follow, meshes=not args.no_meshes)
+            size = path.stat().st_size / 1e6
+            print(f"wrote {path} ({size:.1f} MB): open it in any browser (offline); "
+                  f"append #t=0.5 to its URL to pause at 0.5 s", file=out)
+            return 0
+        player = play(traj, viewer=vis, leg=leg, speed=args.speed, fps=args.fps or 30.0,
+                      loop=args.loop, wait=not args.no_wait, follow=not args.no_follow,
+                      meshes=not args.no_meshes, out=out)
+        print(f"played {player.frames_shown} frames in {player.wall_time:.1f} s"
+              + (f" ({player.frames_dropped} dropped to keep the time scale)"
+                 if player.frames_dropped else ""), file=out)
+        return 0
+    finally:
+        if vis is not None:
+            close_visualizer(vis)
+        if server is not None:
+            server.stop()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
