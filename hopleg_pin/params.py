@@ -150,6 +150,10 @@ class Readings:
     liftoff: str = _p("lift-off rule: 'push_to_pull' (vertical force crosses from pushing to "
                       "pulling) or 'any_zero' (any zero crossing of the vertical force)", "-",
                       choices=("push_to_pull", "any_zero"))
+    energy_law: str = _p("the sgn() of (7)-(8): 'sgn' (torque flips with the joint velocity, "
+                         "power -P_E (E-E0)|th'| always) or 'extension_only' (torque only while "
+                         "the joint extends, th12' > 0, th23' < 0; zero while it flexes)", "-",
+                         choices=("sgn", "extension_only"))
     stance_wheel_angle: str = _p("theta_r in (9): the 'absolute' wheel angle or the 'hip' "
                                  "angle between wheel and thigh", "-",
                                  choices=("absolute", "hip"))

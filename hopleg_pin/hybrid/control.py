@@ -44,12 +44,14 @@ class Gains:
     Dr: float
     flight_wheel_hold: float
     wheel_angle_is_hip: bool
+    extension_only: bool = False
 
     @classmethod
     def from_params(cls, p: Params) -> "Gains":
         c = p.control
         return cls(c.DB, c.DC, c.P, c.D, c.P_Pi, c.Kv, c.PE, c.E0, c.Pr, c.Dr,
-                   c.flight_wheel_hold, p.readings.stance_wheel_angle == "hip")
+                   c.flight_wheel_hold, p.readings.stance_wheel_angle == "hip",
+                   p.readings.energy_law == "extension_only")
 
 
 class FlightSignals(NamedTuple):
@@ -79,6 +81,8 @@ def ground_torque_values(g: Gains, q, v, E: float, s12: int, s23: int,
                          hip_rest: float) -> tuple[float, float, float]:
     """(M_B, M_C, M_D) in stance for the sign state (s12, s23) [N m]."""
     a = -g.PE * (E - g.E0)
+    if g.extension_only:  # act only while the joint extends: th12' > 0, th23' < 0
+        s12, s23 = (s12 if s12 > 0 else 0), (s23 if s23 < 0 else 0)
     if g.wheel_angle_is_hip:
         th = q[5] + q[2] - q[3] - q[4] + C_PIN[5] - hip_rest
         thd = v[5] + v[2] - v[3] - v[4]
