@@ -185,7 +185,7 @@ def _extensions():
     """Sub-commands living in higher layers (orbit, view), registered if importable."""
     regs = []
     try:
-        from .analysis.cli_orbit import add_parser as orbit
+        from .studies.cli_orbit import add_parser as orbit
         regs.append(orbit)
     except ImportError:
         pass

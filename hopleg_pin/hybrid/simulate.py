@@ -50,6 +50,7 @@ class Hop:
     kinetic_energy_before: float   # J, T at touchdown
     cmske: float                   # J, T_c (18)
     cmske_ratio: float             # T_c / T
+    effective_mass: float          # kg, 2 T_c / |v_A|^2: the mass the tiptoe stops
     stance_time: float             # s
     flight_time: float             # s
     period: float                  # s
@@ -221,7 +222,9 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
         out.append(Hop(
             index=k, t_touchdown=e0.t, touchdown_state=tuple(float(a) for a in x),
             energy_before_impact=system.energy(x), kinetic_energy_before=T, cmske=Tc,
-            cmske_ratio=Tc / T if T > 0 else math.nan, stance_time=t_lo - e0.t,
+            cmske_ratio=Tc / T if T > 0 else math.nan,
+            effective_mass=2 * Tc / float(v[0] ** 2 + v[1] ** 2) if (v[0] or v[1]) else math.nan,
+            stance_time=t_lo - e0.t,
             flight_time=e1.t - t_lo, period=period, flight_fraction=(e1.t - t_lo) / period,
             apex_height=float(traj.q[fl, 1].max()) if fl.any() else 0.0,
             apex_com_height=float(zG.max()),

@@ -1,0 +1,55 @@
+"""Converged touchdown states shipped with the package, as good first guesses.
+
+``hopleg_pin/data/orbit_cache.json`` maps a case name to the pre-impact touchdown state of
+its converged orbit and the parameter set it was converged for. ``scripts/build_orbit_cache.py``
+re-derives it from scratch by homotopy (and a slow test does the same).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ..params import Params, params_to_dict
+
+__all__ = ["cache_path", "load_cache", "cached_guess", "params_digest", "store"]
+
+
+def cache_path() -> Path:
+    return Path(str(resources.files("hopleg_pin") / "data" / "orbit_cache.json"))
+
+
+def params_digest(p: Params) -> str:
+    d = params_to_dict(p)
+    d.pop("source", None)
+    d.pop("cases", None)
+    return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def load_cache(path: Path | None = None) -> dict:
+    path = path or cache_path()
+    if not path.exists():
+        return {}
+    return json.loads(path.read_text())
+
+
+def cached_guess(p: Params, case: str | None, path: Path | None = None):
+    """(touchdown state, exact) for the case: exact is True when the cache entry was
+    converged for exactly these parameters; None when there is no entry."""
+    entries = load_cache(path)
+    if case is None or case not in entries:
+        return None
+    e = entries[case]
+    return np.array(e["touchdown_state"]), e.get("params_digest") == params_digest(p)
+
+
+def store(entries: dict, path: Path | None = None) -> Path:
+    path = path or cache_path()
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(json.dumps(entries, indent=2) + "\n")
+    tmp.replace(path)
+    return path

@@ -1,0 +1,214 @@
+"""Relative periodic orbits of the leg: shooting on the touchdown section, monodromy with
+saltation matrices, Floquet multipliers, indicators.
+
+The section is Sigma_F2G just *before* the impact (zA = 0, descending). The x-symmetry fixes
+xA = 0, so the unknowns are the other ten numbers of the pre-impact state
+
+    u = [xA', zA', th1, th12, th23, thr, th1', th12', th23', thr']
+
+and the residual (23) is ``u(next touchdown) - u``. (The post-impact state is no section:
+the whole stance lies in zA = 0.)
+
+Monodromy over one period, from just before one impact to just before the next
+(variational equations + saltation matrices at the impact, every sgn switch and lift-off):
+
+    M = Phi_N S_{N-1} ... S_1 Phi_1 S_F2G,
+
+whose nontrivial eigenvalues are the Floquet multipliers; trivial ones: the time shift
+(eigenvector f_F(x0)), the x translation (e_xA), and three zeros (the impact leaves the
+tiptoe at rest on the ground). The Jacobian of the section map is
+``(I - f h_x^T / h_x f) M`` restricted to the unknowns.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..analysis import (FloquetResult, ShootingResult, ShootingStatus, SimulationFailed,
+                        floquet, match_multipliers, monodromy_from_run, newton_solve,
+                        poincare_jacobian, saltation_matrix)
+from ..body.leg import Leg
+from ..hybrid.engine import HybridRun, RunStatus, run_hybrid
+from ..hybrid.leg_system import FLIGHT, LegHybridSystem
+from ..hybrid.simulate import Hop, simulate
+from ..params import Params
+
+__all__ = ["UNKNOWNS", "OrbitProblem", "OrbitResult", "find_orbit", "unknowns_of",
+           "state_of"]
+
+#: indices of the shooting unknowns in the 12-state [q, v]
+UNKNOWNS = np.array([6, 7, 2, 3, 4, 5, 8, 9, 10, 11])
+#: typical magnitudes of the unknowns (m/s, rad, rad/s) for scaling Newton
+SCALE = np.array([1.0, 1.0, 0.3, 0.3, 0.3, 0.3, 3.0, 3.0, 3.0, 3.0])
+E_ZA = np.eye(12)[1]
+E_XA = np.eye(12)[0]
+
+
+def state_of(u: np.ndarray) -> np.ndarray:
+    """Pre-impact state with xA = zA = 0 from the unknowns."""
+    x = np.zeros(12)
+    x[UNKNOWNS] = u
+    return x
+
+
+def unknowns_of(x: np.ndarray) -> np.ndarray:
+    return np.asarray(x, dtype=float)[UNKNOWNS].copy()
+
+
+class OrbitProblem:
+    """The section map of one parameter set and its derivatives."""
+
+    def __init__(self, params: Params | Leg):
+        leg = params if isinstance(params, Leg) else Leg(params)
+        self.leg = leg
+        self.params = leg.params
+        self.system = LegHybridSystem(leg)
+        lim = self.params.limits
+        self.rtol, self.atol = lim.rtol, lim.atol
+        self.t_max = lim.max_flight_time + lim.max_stance_time
+        self._memo: tuple | None = None
+
+    # ------------------------------------------------------------------ one period
+    def period(self, x0: np.ndarray, variational: bool = False) -> HybridRun:
+        """From the pre-impact state x0: impact, stance, flight, up to the next touchdown
+        (stopped there with the impact not yet applied to the returned x_minus)."""
+        s = self.system
+        x_plus = s.impact(x0)
+        key = s._stance_after_impact(x0)
+        return run_hybrid(s, key, x_plus, stop=lambda e: e.name == "touchdown",
+                          t_max=self.t_max, rtol=self.rtol, atol=self.atol,
+                          variational=variational)
+
+    def _ok(self, run: HybridRun) -> bool:
+        return run.status == RunStatus.COMPLETED and run.events[-1].name == "touchdown"
+
+    def residual(self, u: np.ndarray) -> np.ndarray:
+        run = self.period(state_of(u))
+        if not self._ok(run):
+            raise SimulationFailed(f"{run.status.value}: {run.message}")
+        return unknowns_of(run.events[-1].x_minus) - u
+
+    # ------------------------------------------------------------------ monodromy
+    def impact_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """d(x+)/d(x-) of the impact map (16)."""
+        fn = getattr(self.system, "impact_jacobian", None)
+        if fn is not None:
+            return fn(x)
+        return _fd(self.system.impact, x)
+
+    def monodromy(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, HybridRun]:
+        """(M full 12x12 over one period, DP the 10x10 section-map Jacobian, the run)."""
+        x0 = state_of(u)
+        run = self.period(x0, variational=True)
+        if not self._ok(run):
+            raise SimulationFailed(f"{run.status.value}: {run.message}")
+        s = self.system
+        G0 = self.impact_jacobian(x0)
+        x0p = s.impact(x0)
+        key = s._stance_after_impact(x0)
+        S0 = saltation_matrix(s.flight_rhs(x0), s.mode(key).rhs(x0p), G0, E_ZA)
+        inner = HybridRun(run.status, run.arcs, run.events[:-1])
+        M_inner = monodromy_from_run(inner)  # from just after the first impact to T-
+        M = M_inner @ S0
+        last = run.events[-1]
+        f_end = s.flight_rhs(last.x_minus)
+        DP = poincare_jacobian(M_inner @ G0, f_end, E_ZA)
+        return M, DP[np.ix_(UNKNOWNS, UNKNOWNS)], run
+
+    def jacobian(self, u: np.ndarray) -> np.ndarray:
+        _, DP, _ = self.monodromy(u)
+        return DP - np.eye(len(u))
+
+    def fd_section_jacobian(self, u: np.ndarray, eps: float = 1e-6) -> np.ndarray:
+        """Central finite differences of the whole hybrid section map (independent check)."""
+        def f(v):
+            return self.residual(v) + v
+        return _fd(f, u, eps * np.maximum(np.abs(u), SCALE))
+
+    def floquet(self, M: np.ndarray, x0: np.ndarray) -> FloquetResult:
+        return floquet(M, (("time shift", self.system.flight_rhs(x0)), ("symmetry", E_XA)),
+                       n_zero=3, tol=1e-5, angle_tol=1e-3, zero_tol=1e-7)
+
+
+def _fd(fn, x, h=None):
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    h = 1e-7 * np.maximum(np.abs(x), 1.0) if h is None else np.broadcast_to(h, (n,))
+    cols = []
+    for i in range(n):
+        xp, xm = x.copy(), x.copy()
+        xp[i] += h[i]
+        xm[i] -= h[i]
+        cols.append((np.asarray(fn(xp)) - np.asarray(fn(xm))) / (2 * h[i]))
+    return np.column_stack(cols)
+
+
+@dataclass(frozen=True)
+class OrbitResult:
+    """A shooting solve and, if converged, the orbit's stability and indicators."""
+
+    status: str
+    converged: bool
+    residual_norm: float
+    iterations: int
+    touchdown_state: np.ndarray           # pre-impact [q, v], xA = 0 (paper coordinates)
+    floquet: FloquetResult | None = None
+    section_multipliers: np.ndarray | None = None  # eigenvalues of the section map DP
+    hop: Hop | None = None
+    fd_multipliers: np.ndarray | None = None
+    fd_multiplier_max_abs_diff: float | None = None
+    message: str = ""
+    trace: tuple = ()
+    params: Params | None = field(default=None, repr=False)
+
+    @property
+    def stable(self) -> bool | None:
+        return None if self.floquet is None else self.floquet.stable
+
+    @property
+    def spectral_radius(self) -> float | None:
+        return None if self.floquet is None else self.floquet.spectral_radius
+
+
+def find_orbit(params: Params | Leg, guess: np.ndarray, *, tol: float = 1e-9,
+               max_iter: int = 30, check_fd: bool = False,
+               analyse: bool = True) -> OrbitResult:
+    """Newton shooting from ``guess`` (a pre-impact touchdown state, 12 numbers, or the 10
+    unknowns); with ``analyse`` the converged orbit gets multipliers and indicators."""
+    prob = OrbitProblem(params)
+    g = np.asarray(guess, dtype=float)
+    u0 = unknowns_of(g) if g.size == 12 else g
+    cache: dict = {}
+
+    def jac(u):
+        M, DP, run = prob.monodromy(u)
+        cache["last"] = (u.copy(), M, DP)
+        return DP - np.eye(len(u))
+
+    sol: ShootingResult = newton_solve(prob.residual, u0, jacobian=jac, scale=SCALE, tol=tol,
+                                       max_iter=max_iter)
+    converged = sol.status == ShootingStatus.CONVERGED
+    x0 = state_of(sol.u)
+    res = OrbitResult(status=sol.status.value, converged=converged,
+                      residual_norm=float(sol.residual_norm), iterations=sol.iterations,
+                      touchdown_state=x0, message=sol.message, trace=tuple(sol.trace),
+                      params=prob.params)
+    if not (converged and analyse):
+        return res
+    M, DP, run = prob.monodromy(sol.u)
+    fl = prob.floquet(M, x0)
+    sec = np.linalg.eigvals(DP)
+    sec = sec[np.argsort(-np.abs(sec))]
+    sim = simulate(prob.leg, hops=1, x0=x0)
+    hop = sim.hops[0] if sim.hops else None
+    extra = {}
+    if check_fd:
+        DPfd = prob.fd_section_jacobian(sol.u)
+        fd = np.linalg.eigvals(DPfd)
+        fd = fd[np.argsort(-np.abs(fd))]
+        extra = dict(fd_multipliers=fd, fd_multiplier_max_abs_diff=match_multipliers(sec, fd))
+    return dataclasses.replace(res, floquet=fl, section_multipliers=sec, hop=hop, **extra)
