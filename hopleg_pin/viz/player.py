@@ -211,10 +211,11 @@ def _overlay_phases(scene: LegScene) -> list:
 def export_html(trajectory, path, *, leg=None, config=None, case: str | None = None,
                 speed: float = 1.0, fps: float = 60.0, loop: bool = True,
                 title: str | None = None, follow: bool = True, meshes: bool = True,
-                skeleton: bool = True) -> Path:
+                skeleton: bool = True, return_scene: bool = False):
     """Write ONE self-contained HTML file playing ``trajectory`` (meshcat's Animation in
     the page, meshcat's viewer script inlined, no server and no network needed). Returns
-    the path. ``#t=SECONDS`` appended to the file's URL pauses at that playback time."""
+    the path (and the :class:`LegScene` drawn, e.g. for its camera, if ``return_scene``).
+    ``#t=SECONDS`` appended to the file's URL pauses at that playback time."""
     from .static import RecordingWindow, import_meshcat, render_html
 
     meshcat = import_meshcat()
@@ -239,4 +240,4 @@ def export_html(trajectory, path, *, leg=None, config=None, case: str | None = N
     tmp = path.with_name(path.name + ".part")
     tmp.write_text(page, encoding="utf-8")
     tmp.replace(path)
-    return path
+    return (path, scene) if return_scene else path

@@ -3,8 +3,9 @@
 ``meshcat.Visualizer(window=RecordingWindow())`` accepts every drawing command Pinocchio's
 ``MeshcatVisualizer`` and our scene send, keeps them in a scene tree exactly as the Meshcat
 server (``meshcat.servers.zmqserver``, version 0.3.2) does, and :meth:`RecordingWindow.get_scene`
-returns the same self-contained HTML as the server's ``get_scene`` (``Visualizer.static_html``):
-meshcat's ``main.min.js`` inlined, every command embedded as a base64 ``data:`` URL. No
+returns the same kind of self-contained HTML as the server's ``get_scene``
+(``Visualizer.static_html``): meshcat's ``main.min.js`` inlined, every command embedded as
+base64 and replayed in order when the page loads (the animation last). No
 socket, no process, no network: this is what ``hopleg view --html`` uses, so it works where a
 server cannot start.
 
@@ -92,7 +93,7 @@ class RecordingWindow:
         """The recorded commands in the order the server replays them."""
         from meshcat.servers.tree import walk
 
-        out = []
+        out, animations = [], []
         for node in walk(self.tree):
             if node.object is not None:
                 out.append(node.object)
@@ -100,8 +101,11 @@ class RecordingWindow:
             if node.transform is not None:
                 out.append(node.transform)
             if node.animation is not None:
-                out.append(node.animation)
-        return out
+                animations.append(node.animation)
+        # the animation last: it then starts on the finished scene (the server sends the
+        # root's animation first, and static transforms arriving after it would override
+        # the animated values until the next mixer update)
+        return out + animations
 
     def get_scene(self) -> str:
         """meshcat's own static HTML (as ``Visualizer.static_html()`` with a server)."""
@@ -120,12 +124,29 @@ class RecordingWindow:
         raise RuntimeError("RecordingWindow: cannot capture an image without a browser")
 
 
-def _command_js(data: bytes) -> str:
-    # same as meshcat.servers.zmqserver.create_command
-    return ('fetch("data:application/octet-binary;base64,{}")\n'
-            "    .then(res => res.arrayBuffer())\n"
-            "    .then(buffer => viewer.handle_command_bytearray(new Uint8Array(buffer)));\n"
-            ).format(base64.b64encode(data).decode("ascii"))
+_REPLAY_JS = """
+(function () {
+  // replay the recorded commands in order, synchronously (meshcat's own static page uses
+  // one fetch() per command, whose completion order is not guaranteed)
+  var commands = [
+%s
+  ];
+  var prefix = "data:application/octet-binary;base64,";
+  for (var i = 0; i < commands.length; i++) {
+    var s = atob(commands[i].slice(prefix.length));
+    var bytes = new Uint8Array(s.length);
+    for (var j = 0; j < s.length; j++) bytes[j] = s.charCodeAt(j);
+    viewer.handle_command_bytearray(bytes);
+  }
+  window.hoplegReady = true;
+})();
+"""
+
+
+def _commands_js(commands: list[bytes]) -> str:
+    items = ",\n".join('    "data:application/octet-binary;base64,%s"'
+                        % base64.b64encode(c).decode("ascii") for c in commands)
+    return _REPLAY_JS % items
 
 
 _OVERLAY_JS = r"""
@@ -141,7 +162,7 @@ _OVERLAY_JS = r"""
   }
   function seekFromHash() {
     var m = /(?:^|[#&])t=([0-9.eE+-]+)/.exec(window.location.hash);
-    if (!m || !viewer.animator || !viewer.animator.actions.length) return false;
+    if (!m || !window.hoplegReady || !viewer.animator || !viewer.animator.actions.length) return false;
     var t = parseFloat(m[1]);
     viewer.animator.pause();
     for (var a of viewer.animator.actions) { a.paused = false; a.play(); }
@@ -196,7 +217,7 @@ def render_html(commands: list[bytes], *, title: str = "hopleg", overlay: dict |
         viewer_js = f.read()
     if "</script" in viewer_js.lower():  # pragma: no cover - guards the inlining
         raise RuntimeError("meshcat main.min.js contains '</script'; cannot inline it")
-    cmds = "".join(_command_js(c) for c in commands)
+    cmds = _commands_js(commands)
     extra_head, extra_body, extra_js = "", "", ""
     if overlay is not None:
         colors = overlay.get("colors", {"stance": "#d62728", "flight": "#1f77b4"})
