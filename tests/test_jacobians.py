@@ -1,0 +1,201 @@
+"""Analytic Jacobians (hybrid/jacobians.py) against central finite differences of the very
+functions of LegHybridSystem they differentiate: flight_rhs, stance_rhs, the lift-off guard
+F_z = stance_accel(...)[1][1] and impact, for every reading that changes a formula
+(pi_a absolute/relative, pi_a_sign, stance_wheel_angle absolute/hip, energy with/without the
+springs, energy_law sgn/extension_only), at random states and at states of a simulated hop.
+
+Finite-difference step: 1e-5 relative. The proximal contact solver (mu = 1e-12) leaves
+~1e-12 noise on v+ and lambda, so smaller steps are noise-limited.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from hopleg_pin import load_params
+from hopleg_pin.body.leg import Leg
+from hopleg_pin.hybrid.jacobians import (LegJacobians, flight_jacobian, flight_rhs_jacobian,
+                                         impact_jacobian, jacobians_for, liftoff_gradient,
+                                         stance_jacobian, stance_rhs_jacobian)
+from hopleg_pin.hybrid.leg_system import LegHybridSystem, is_stance
+from conftest import params_with, random_state
+
+RTOL = 1e-6
+SIGNS = ((1, 1), (1, -1), (-1, 1), (-1, -1))
+
+
+def fd_jac(f, x, h=1e-5):
+    cols = []
+    for i in range(len(x)):
+        hi = h * max(1.0, abs(x[i]))
+        xp, xm = x.copy(), x.copy()
+        xp[i] += hi
+        xm[i] -= hi
+        cols.append((np.atleast_1d(f(xp)) - np.atleast_1d(f(xm))) / (2 * hi))
+    return np.array(cols).T
+
+
+def assert_close(A, B, rtol=RTOL, what=""):
+    err = np.abs(A - B).max() / max(1.0, np.abs(B).max())
+    assert err < rtol, f"{what}: relative error {err:.2e} >= {rtol:.0e}"
+
+
+def fz(system, s12, s23):
+    return lambda y: system.stance_accel(y, s12, s23)[1][1]
+
+
+READINGS = list(itertools.product(("absolute", "relative"), ("absolute", "hip"), (True, False),
+                                  ("sgn", "extension_only")))
+
+
+@pytest.fixture(scope="module", params=READINGS,
+                ids=lambda r: f"pi_{r[0]}-wheel_{r[1]}-springs_{r[2]}-{r[3]}")
+def reading_system(request):
+    pi_a, wheel, springs, law = request.param
+    # nonzero K_v and a flight wheel hold so that every term of the laws is exercised
+    p = params_with(load_params(), **{"readings.pi_a": pi_a,
+                                      "readings.stance_wheel_angle": wheel,
+                                      "readings.energy_includes_springs": springs,
+                                      "readings.energy_law": law,
+                                      "Kv": 0.3, "flight_wheel_hold": 5.0})
+    return LegHybridSystem(Leg(p))
+
+
+def _states(system, n, seed):
+    rng = np.random.default_rng(seed)
+    return [np.concatenate(random_state(rng, system.leg, vscale=2.0)) for _ in range(n)]
+
+
+def test_flight_jacobian_fd(reading_system):
+    s = reading_system
+    for x in _states(s, 3, 1):
+        f, J = flight_rhs_jacobian(s, x)
+        np.testing.assert_allclose(f, s.flight_rhs(x), rtol=1e-12, atol=1e-10)
+        assert_close(J, fd_jac(s.flight_rhs, x), what="flight")
+        assert_close(flight_jacobian(s, x), J, rtol=1e-14, what="flight wrapper")
+
+
+def test_stance_jacobian_and_liftoff_gradient_fd(reading_system):
+    s = reading_system
+    for x, (s12, s23) in zip(_states(s, 4, 2), SIGNS):
+        f, J = stance_rhs_jacobian(s, x, s12, s23)
+        np.testing.assert_allclose(f, s.stance_rhs(x, s12, s23), rtol=1e-12, atol=1e-10)
+        assert_close(J, fd_jac(lambda y: s.stance_rhs(y, s12, s23), x), what="stance")
+        assert_close(stance_jacobian(s, x, s12, s23), J, rtol=1e-14, what="stance wrapper")
+        g = liftoff_gradient(s, x, s12, s23)
+        assert g.shape == (12,)
+        assert_close(g, fd_jac(fz(s, s12, s23), x)[0], what="liftoff")
+
+
+def test_impact_jacobian_fd(reading_system):
+    s = reading_system
+    rng = np.random.default_rng(3)
+    for _ in range(2):
+        x = np.concatenate(random_state(rng, s.leg, descending=True))
+        J = impact_jacobian(s, x)
+        assert_close(J, fd_jac(s.impact, x), what="impact")
+        assert np.all(J[6:8] == 0.0) and np.all(J[:6, 6:] == 0.0)
+
+
+def test_pi_a_sign_reversed():
+    for pi_a in ("absolute", "relative"):
+        p = params_with(load_params(), **{"readings.pi_a": pi_a, "readings.pi_a_sign": -1.0})
+        s = LegHybridSystem(Leg(p))
+        for x in _states(s, 2, 4):
+            assert_close(flight_jacobian(s, x), fd_jac(s.flight_rhs, x), what="flight sign")
+
+
+@pytest.fixture(scope="module")
+def hop():
+    from hopleg_pin.hybrid.simulate import simulate
+    res = simulate(case="A", hops=1)
+    return LegHybridSystem(Leg(res.params)), res.run
+
+
+def test_states_of_a_simulated_hop(hop):
+    s, run = hop
+    modes = {a.mode if not is_stance(a.mode) else "stance" for a in run.arcs}
+    assert modes == {"flight", "stance"}, modes
+    for arc in run.arcs:
+        for x in arc.x[np.linspace(0, len(arc.t) - 1, 3).astype(int)]:
+            if is_stance(arc.mode):
+                _, s12, s23 = arc.mode
+                assert_close(stance_jacobian(s, x, s12, s23),
+                             fd_jac(lambda y: s.stance_rhs(y, s12, s23), x), what="stance")
+                assert_close(liftoff_gradient(s, x, s12, s23), fd_jac(fz(s, s12, s23), x)[0],
+                             what="liftoff")
+            else:
+                assert_close(flight_jacobian(s, x), fd_jac(s.flight_rhs, x), what="flight")
+    tds = [e for e in run.events if e.name == "touchdown"]
+    assert len(tds) >= 2
+    for e in tds:
+        assert_close(impact_jacobian(s, e.x_minus), fd_jac(s.impact, e.x_minus), what="impact")
+
+
+def test_impact_jacobian_does_not_depend_on_call_history(system):
+    """pin 4.1's computeImpulseDynamicsDerivatives accumulates stale columns of data.dvc_dq
+    over calls; impact_jacobian resets them. A huge-velocity call in between must not
+    change the result (it did by O(1) relative before the reset)."""
+    leg = system.leg
+    x = np.concatenate([leg.standing_configuration(), [0.5, -2.0, 1.0, 0.3, -0.4, 2.0]])
+    wild = np.concatenate([leg.standing_configuration() + 0.4,
+                           [-70.0, -22.0, 110.0, 8.0, 33.0, 160.0]])
+    J0 = LegJacobians(LegHybridSystem(leg)).impact_jacobian(x)
+    for _ in range(3):
+        impact_jacobian(system, wild)
+    np.testing.assert_allclose(impact_jacobian(system, x), J0, rtol=0, atol=1e-9)
+    assert_close(J0, fd_jac(system.impact, x), what="impact")
+
+
+def test_results_are_fresh_arrays_and_inputs_untouched(system):
+    x = _states(system, 1, 7)[0]
+    x0 = x.copy()
+    J1 = flight_jacobian(system, x)
+    J1c = J1.copy()
+    J2 = flight_jacobian(system, x + 0.01)
+    S1 = stance_jacobian(system, x, 1, 1)
+    S1c = S1.copy()
+    stance_jacobian(system, x + 0.01, -1, 1)
+    I1 = impact_jacobian(system, x)
+    I1c = I1.copy()
+    impact_jacobian(system, x + 0.01)
+    np.testing.assert_array_equal(x, x0)
+    np.testing.assert_array_equal(J1, J1c)
+    np.testing.assert_array_equal(S1, S1c)
+    np.testing.assert_array_equal(I1, I1c)
+    assert not np.shares_memory(J1, J2)
+    assert jacobians_for(system) is jacobians_for(system)
+
+
+def test_variational_flow_matches_fd_of_the_flow(system):
+    """Integrated with the analytic Jacobian, the first variational equation gives the
+    flight flow's state transition matrix (checked against FD of the flow)."""
+    from scipy.integrate import solve_ivp
+
+    x0 = np.concatenate([system.leg.standing_configuration(), [0.5, 2.0, 0.3, 1.0, -1.0, 0.2]])
+    x0[1] = 0.3
+    T = 0.05
+
+    def var(t, y):
+        f, A = flight_rhs_jacobian(system, y[:12])
+        return np.concatenate([f, (A @ y[12:].reshape(12, 12)).ravel()])
+
+    def flow(x):
+        return solve_ivp(lambda t, y: system.flight_rhs(y), (0, T), x, rtol=1e-12,
+                         atol=1e-12, method="DOP853").y[:, -1]
+
+    y = solve_ivp(var, (0, T), np.concatenate([x0, np.eye(12).ravel()]), rtol=1e-12,
+                  atol=1e-12, method="DOP853").y[:, -1]
+    Phi = y[12:].reshape(12, 12)
+    assert_close(Phi, fd_jac(flow, x0, h=1e-6), rtol=1e-6, what="flight flow STM")
+
+
+def test_workspace_refuses_a_vector_field_it_does_not_reproduce(leg):
+    s = LegHybridSystem(leg)
+    rhs = s.stance_rhs
+    s.stance_rhs = lambda x, a, b: rhs(x, a, b) + 1.0  # a law jacobians.py does not know
+    with pytest.raises(RuntimeError, match="update jacobians.py"):
+        LegJacobians(s)
