@@ -151,6 +151,7 @@ class DevTools:
         self._loop = None
         self._ws = None
         self._id = 0
+        self.events: list[dict] = []      # DevTools events received (method, params)
 
     # process ------------------------------------------------------------------------
     def start(self) -> "DevTools":
@@ -245,12 +246,20 @@ class DevTools:
                 if msg is None:
                     raise RuntimeError("DevTools connection closed")
                 d = json.loads(msg)
+                if "method" in d and "id" not in d:
+                    self.events.append(d)
+                    continue
                 if d.get("id") == mid:
                     if "error" in d:
                         raise RuntimeError(f"DevTools {method}: {d['error']}")
                     return d.get("result", {})
 
         return self._run(go())
+
+    def requests(self) -> list[str]:
+        """URLs the page requested (after ``call("Network.enable")``)."""
+        return [e["params"]["request"]["url"] for e in self.events
+                if e.get("method") == "Network.requestWillBeSent"]
 
     def open(self, url: str) -> None:
         self.call("Page.enable")

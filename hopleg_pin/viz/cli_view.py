@@ -18,7 +18,8 @@ import argparse
 import sys
 from pathlib import Path
 
-__all__ = ["add_parser", "build_parser", "main", "load_trajectory"]
+__all__ = ["add_parser", "build_parser", "main", "load_trajectory",
+           "studies_orbit_trajectory"]
 
 DESCRIPTION = """\
 Simulate the hopping leg and play it in the Meshcat viewer at the true time scale
@@ -31,17 +32,23 @@ path, the phase (foot blue in flight, red in stance) and the impacts (red marks)
 
 
 def _add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--hops", type=int, default=None, metavar="N",
+                   help="simulate N hops from the default touchdown state (default 5); with "
+                        "--orbit: N periods from the orbit's touchdown state (default 3)")
     src = p.add_mutually_exclusive_group()
-    src.add_argument("--hops", type=int, default=None, metavar="N",
-                     help="simulate N hops from the default touchdown state (default 5)")
     src.add_argument("--orbit", action="store_true",
-                     help="play the periodic orbit of the case (from the analysis layer)")
+                     help="play the periodic orbit of the case (found as `hopleg orbit` "
+                          "does: from the cached touchdown state, else by homotopy, which "
+                          "takes minutes)")
     src.add_argument("--trajectory", type=Path, default=None, metavar="FILE",
                      help="play a saved trajectory (.npz or .csv written by Trajectory.save)")
     p.add_argument("--case", default=None, metavar="NAME",
                    help="named parameter case (A, B, C in the paper's set)")
     p.add_argument("--config", type=Path, default=None, metavar="F",
                    help="parameter TOML file (default: the paper's set)")
+    p.add_argument("--set", action="append", metavar="PATH=VALUE",
+                   help="override one parameter by dotted path, e.g. control.Kv=0.3 "
+                        "(angles as *_deg in degrees); repeatable")
     p.add_argument("--urdf", type=Path, default=None, metavar="F",
                    help="user URDF of the leg (same joint and frame names)")
     p.add_argument("--speed", type=float, default=1.0,
@@ -130,18 +137,44 @@ def load_trajectory(path: str | Path):
         raise _UsageError(f"--trajectory {path}: not a trajectory NPZ ({e})") from None
 
 
-def _orbit(leg, orbit_trajectory):
-    fn = orbit_trajectory
-    if fn is None:
-        try:
-            from .. import analysis
-        except Exception:  # pragma: no cover
-            analysis = None
-        fn = getattr(analysis, "orbit_trajectory", None)
-    if fn is None:
-        raise _UsageError("--orbit: the periodic orbit is not available yet (the analysis "
-                          "layer has no orbit_trajectory); use --hops N")
-    return fn(leg)
+def studies_orbit_trajectory(leg, *, case: str | None = None, periods: int = 3,
+                             progress=None):
+    """The periodic orbit of ``leg``'s parameters as ``hopleg orbit`` finds it (Newton from
+    the cached touchdown state of ``case``, else homotopy from a held wheel), simulated for
+    ``periods`` hops from its touchdown state."""
+    from ..hybrid.simulate import simulate
+
+    try:
+        from ..studies.cache import cached_guess
+        from ..studies.homotopy import homotopy_orbit
+        from ..studies.orbit import find_orbit
+    except ImportError as e:  # pragma: no cover - the studies layer is part of the package
+        raise _UsageError(f"--orbit: the orbit layer is not available ({e}); use --hops N")
+    say = progress or (lambda msg: None)
+    p = leg.params
+    res = None
+    hit = cached_guess(p, case) if case else None
+    if hit is not None:
+        say("orbit: Newton from the cached touchdown state")
+        res = find_orbit(leg, hit[0], analyse=False)
+        if not res.converged:
+            res = None
+    if res is None:
+        say("orbit: homotopy from a held wheel (this takes a few minutes)")
+        h = homotopy_orbit(p, progress=say)
+        res = h.orbit
+        if res is None or not res.converged:
+            raise _UsageError(f"--orbit: no periodic orbit found ({h.status}: {h.message}); "
+                              f"use --hops N to watch a simulation instead")
+    return simulate(leg, hops=periods, x0=res.touchdown_state).trajectory
+
+
+def _orbit(leg, args, orbit_trajectory, err):
+    if orbit_trajectory is not None:
+        return orbit_trajectory(leg)
+    return studies_orbit_trajectory(
+        leg, case=args.case, periods=3 if args.hops is None else args.hops,
+        progress=lambda msg: print(msg, file=err, flush=True))
 
 
 def main(args=None, *, orbit_trajectory=None, out=None, err=None) -> int:
@@ -160,7 +193,7 @@ def main(args=None, *, orbit_trajectory=None, out=None, err=None) -> int:
     except ViewerError as e:
         print(f"hopleg view: error: {e}\n{HINT}", file=err)
         return 3
-    except (_UsageError, ParameterError) as e:
+    except (_UsageError, ParameterError, ValueError) as e:   # as hopleg's own CLI does
         print(f"hopleg view: error: {e}", file=err)
         return 2
     except KeyboardInterrupt:
@@ -168,8 +201,23 @@ def main(args=None, *, orbit_trajectory=None, out=None, err=None) -> int:
         return 130
 
 
+def _leg(args):
+    """The Leg of --config, --case, --set and --urdf (as ``hopleg simulate`` reads them)."""
+    from ..body.leg import Leg
+    from ..params import load_params, parse_value, replace_path
+
+    p = load_params(args.config)
+    if args.case:
+        p = p.case(args.case)
+    for item in getattr(args, "set", None) or []:
+        if "=" not in item:
+            raise _UsageError(f"--set {item!r}: expected path=value, e.g. control.Kv=0.3")
+        path, text = item.split("=", 1)
+        p = replace_path(p, path.strip(), parse_value(text.strip()))
+    return Leg(p, args.urdf)
+
+
 def _main(args, orbit_trajectory, out, err) -> int:
-    from ..body.leg import Leg, load_leg
     from .player import export_html, open_viewer, play
     from .server import close_visualizer
 
@@ -193,15 +241,14 @@ def _main(args, orbit_trajectory, out, err) -> int:
             vis, server, url = open_viewer(zmq_url=args.zmq_url, port=args.port,
                                            zmq_port=args.zmq_port)
             print(f"Meshcat viewer: {url}", file=out, flush=True)
-        base = load_leg(args.config, args.urdf)
-        leg = Leg(base.params.case(args.case), base.urdf_path) if args.case else base
+        leg = _leg(args)
         what = f"case {args.case}" if args.case else "the default parameters"
         if args.trajectory is not None:
             traj = load_trajectory(args.trajectory)
             print(f"trajectory {args.trajectory}: t = {traj.t[0]:.3f} .. {traj.t[-1]:.3f} s",
                   file=out)
         elif args.orbit:
-            traj = _orbit(leg, orbit_trajectory)
+            traj = _orbit(leg, args, orbit_trajectory, err)
             print(f"periodic orbit of {what}", file=out)
         else:
             from ..hybrid.simulate import simulate
