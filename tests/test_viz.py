@@ -191,7 +191,8 @@ def test_cli_parser_wiring():
 
 
 @pytest.mark.parametrize("argv, msg", [
-    (["--orbit"], "--orbit"),
+    (["--set", "control.nonexistent=1"], "nonexistent"),
+    (["--set", "Kv"], "--set"),
     (["--speed", "0"], "--speed"),
     (["--hops", "0"], "--hops"),
     (["--case", "Z", "--html", "x.html"], "case"),

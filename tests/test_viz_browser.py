@@ -90,6 +90,24 @@ def test_html_plays_offline_with_no_external_reference(exported):
     assert external_references(path.read_text()) == []
 
 
+def test_html_requests_nothing_from_the_network(exported):
+    """Loaded in a browser that records every request, the page asks only for itself (and
+    data:/blob: URLs it builds), and its animation runs."""
+    from hopleg_pin.viz.browser import DevTools
+
+    path, _, _ = exported
+    with DevTools(W, H) as b:
+        b.call("Network.enable")
+        b.open(str(path))
+        assert b.wait_for("window.hoplegReady && viewer.animator.actions.length > 0 && "
+                          "viewer.animator.time > 0.05", timeout=30)
+        b.evaluate("1")                      # flush pending events
+        urls = b.requests()
+    assert urls and urls[0].startswith("file://")
+    bad = [u for u in urls if not u.startswith(("file://", "data:", "blob:", "about:"))]
+    assert bad == []
+
+
 def test_screenshot_not_blank_and_leg_where_the_camera_puts_it(exported):
     _, scene, shots = exported
     img = shots[T_STANCE]

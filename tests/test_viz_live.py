@@ -164,3 +164,33 @@ def test_zmq_port_taken_and_no_server_answering():
     with pytest.raises(ViewerError, match="no Meshcat server answered"):
         connect(f"tcp://127.0.0.1:{_free_port()}", timeout=0.5)
     assert time.monotonic() - t0 < 5
+
+
+def test_ctrl_c_while_looping_ends_cleanly():
+    import select
+    import signal
+
+    p = subprocess.Popen([sys.executable, "-m", "hopleg_pin.viz.cli_view", "--hops", "1",
+                          "--no-wait", "--loop", "--speed", "2"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        lines, deadline = [], time.monotonic() + 60
+        while not any(ln.startswith("simulated") for ln in lines):
+            assert time.monotonic() < deadline, lines
+            r, _, _ = select.select([p.stdout], [], [], 1.0)
+            if r:
+                lines.append(p.stdout.readline())
+            assert p.poll() is None, p.stderr.read()
+        server_pids = child_pids(p.pid)
+        assert server_pids, "no server child"
+        time.sleep(1.0)                       # looping now
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert p.returncode == 130
+    assert "interrupted" in err and "Traceback" not in err
+    for pid in server_pids:
+        assert _wait_gone(pid)
