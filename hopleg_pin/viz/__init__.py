@@ -11,9 +11,9 @@ Importing this package needs neither a display nor a Meshcat server: meshcat and
 ``pinocchio.visualize`` are imported inside the functions.
 """
 
-from .player import Player, export_html, play
+from .player import Player, export_html, open_viewer, play
 from .scene import Frames, sample_frames
-from .server import MeshcatServer, ViewerError
+from .server import MeshcatServer, ViewerError, connect
 
-__all__ = ["play", "export_html", "Player", "sample_frames", "Frames", "MeshcatServer",
-           "ViewerError"]
+__all__ = ["play", "export_html", "Player", "open_viewer", "connect", "sample_frames",
+           "Frames", "MeshcatServer", "ViewerError"]

@@ -103,12 +103,6 @@ def _rot_to_rpy(R: np.ndarray) -> tuple:
     return tuple(float(a) for a in pin.rpy.matrixToRpy(np.asarray(R, dtype=float)))
 
 
-def _ry_minus(theta: float) -> np.ndarray:
-    """Rotation about -y by theta: turns +x toward +z (the model's joint sense)."""
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
-
-
 # mesh axes (x forward, y along the segment/up, z lateral) -> link axes
 #   foot link (x from B toward A, z up for a flat foot): x_m -> x, y_m -> z, z_m -> -y
 _R_FOOT_BASE = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])

@@ -17,7 +17,7 @@ from pathlib import Path
 from .scene import LegScene, sample_frames
 from .server import MeshcatServer, ViewerError, close_visualizer, connect, wait_for_browser
 
-__all__ = ["play", "export_html", "Player", "leg_for", "DEFAULT_TITLE"]
+__all__ = ["play", "export_html", "open_viewer", "Player", "leg_for", "DEFAULT_TITLE"]
 
 DEFAULT_TITLE = "hopleg: hopping segmented leg"
 
@@ -59,11 +59,8 @@ class Player:
     wall_time: float = 0.0
     _owns_viewer: bool = field(default=False, repr=False)
 
-    def replay(self, speed: float | None = None, loop: bool = False,
-               max_loops: int | None = None) -> "Player":
-        """Play the same frames again (``speed`` given: resampled)."""
-        if speed is not None and speed != self.scene.frames.speed:
-            raise ValueError("replay: speed differs from the scene's; call play() again")
+    def replay(self, loop: bool = False, max_loops: int | None = None) -> "Player":
+        """Play the same frames again (same speed; call :func:`play` for another)."""
         _run(self, loop=loop, max_loops=max_loops)
         return self
 

@@ -252,7 +252,7 @@ class LegScene:
         t = self.frames.t[k]
         stance = self.frames.phase[k] == "stance"
         out = {}
-        leg = f"leg/visuals"
+        leg = "leg/visuals"
         for n in self.geometry.foot_flight:
             out[f"{leg}/{n}"] = not stance
         for n in self.geometry.foot_stance:
