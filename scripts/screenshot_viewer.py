@@ -5,8 +5,8 @@ Simulates a short run, exports it with ``hopleg_pin.viz.export_html`` (the same 
 ``hopleg view --html`` writes) and photographs it in headless Chromium at one instant
 (``#t=SECONDS&nogui``: the animation paused there, meshcat's control panel hidden).
 
-    python scripts/screenshot_viewer.py                      # case A, 1 hop, t = 0.10 s
-    python scripts/screenshot_viewer.py --case B --time 0.5 --out /tmp/b.png --keep-html /tmp/b.html
+    python scripts/screenshot_viewer.py                      # case B, 6 hops, t = 3.0 s
+    python scripts/screenshot_viewer.py --case A --hops 1 --time 0.1 --out /tmp/a.png --keep-html /tmp/a.html
 
 Needs Chromium (Debian: ``apt-get install chromium``; or set HOPLEG_CHROMIUM).
 """
@@ -23,11 +23,11 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--case", default="A")
-    ap.add_argument("--hops", type=int, default=1)
-    ap.add_argument("--time", type=float, default=0.10,
-                    help="instant to photograph, seconds of simulated time (default 0.10: "
-                         "early stance, foot red)")
+    ap.add_argument("--case", default="B")
+    ap.add_argument("--hops", type=int, default=6)
+    ap.add_argument("--time", type=float, default=3.0,
+                    help="instant to photograph, seconds of simulated time (default 3.0: "
+                         "the fourth flight, three impacts marked)")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "viewer.png")
     ap.add_argument("--width", type=int, default=1200)
     ap.add_argument("--height", type=int, default=675)
