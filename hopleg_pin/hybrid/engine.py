@@ -203,10 +203,15 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
     """
     n = len(x0)
     if variational:
+        both = getattr(mode, "rhs_and_jacobian", None)
+
         def fun(t, y):
             x = y[:n]
-            A = mode.jacobian(x)
-            return np.concatenate([mode.rhs(x), (A @ y[n:].reshape(n, n)).ravel()])
+            if both is not None:
+                f, A = both(x)
+            else:
+                f, A = mode.rhs(x), mode.jacobian(x)
+            return np.concatenate([f, (A @ y[n:].reshape(n, n)).ravel()])
         y0 = np.concatenate([x0, np.eye(n).ravel()])
     else:
         def fun(t, y):

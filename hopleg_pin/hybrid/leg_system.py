@@ -25,6 +25,8 @@ import pinocchio as pin
 from ..body.leg import C_PIN, T_INV, T_PIN, Leg
 from .control import FlightSignals, flight_torques, Gains, flight_hip_torque, ground_torque_values, hip_rest_angle
 from .engine import Guard, RunStatus, Transition
+from .jacobians import (flight_rhs_jacobian, impact_jacobian, liftoff_gradient,
+                        stance_rhs_jacobian)
 
 __all__ = ["FLIGHT", "LegHybridSystem", "stance_key", "is_stance"]
 
@@ -78,7 +80,7 @@ class LegHybridSystem:
         self._fall = fall
         touchdown = Transition(Guard("touchdown", lambda x: x[1], -1, grad=_unit(1)),
                                target=self._stance_after_impact, reset=self.impact,
-                               reset_jacobian=None)
+                               reset_jacobian=self.impact_jacobian)
         self._flight_transitions = (touchdown, *fall)
 
     # ---------------------------------------------------------------- modes
@@ -93,14 +95,15 @@ class LegHybridSystem:
         lim = self.limits
         if key == FLIGHT:
             return _Mode(key, self.flight_rhs, self._flight_transitions, lim.max_flight_time,
-                         RunStatus.NO_TOUCHDOWN)
+                         RunStatus.NO_TOUCHDOWN,
+                         rhs_jac_fn=lambda x: flight_rhs_jacobian(self, x))
         if not is_stance(key):
             raise KeyError(f"unknown mode {key!r}")
         _, s12, s23 = key
         direction = -1 if self.leg.params.readings.liftoff == "push_to_pull" else 0
         trs = (
             Transition(Guard("liftoff", lambda x: self.stance_accel(x, s12, s23)[1][1],
-                             direction),
+                             direction, grad=lambda x: liftoff_gradient(self, x, s12, s23)),
                        target=lambda x: FLIGHT),
             Transition(Guard("switch_th12", lambda x: x[9], -s12, grad=_unit(9)),
                        target=lambda x, k=stance_key(-s12, s23): k),
@@ -109,7 +112,8 @@ class LegHybridSystem:
             *self._fall,
         )
         return _Mode(key, lambda x: self.stance_rhs(x, s12, s23), trs, lim.max_stance_time,
-                     RunStatus.NO_LIFTOFF)
+                     RunStatus.NO_LIFTOFF,
+                     rhs_jac_fn=lambda x: stance_rhs_jacobian(self, x, s12, s23))
 
     # ---------------------------------------------------------------- vector fields
     def _pin_state(self, x: np.ndarray):
@@ -217,6 +221,10 @@ class LegHybridSystem:
         out[6:8] = 0.0  # the tiptoe is at rest (Pinocchio leaves ~1e-12 from its mu)
         return out
 
+    def impact_jacobian(self, x: np.ndarray) -> np.ndarray:
+        """d(x+)/d(x-) of the touchdown reset, from Pinocchio's impulse derivatives."""
+        return impact_jacobian(self, x)
+
     def impulse(self, x: np.ndarray) -> np.ndarray:
         """Contact impulse [Px, Pz] of the touchdown at x [N s] (Pz > 0: ground pushes)."""
         self.impact(x)
@@ -248,24 +256,13 @@ class _Mode:
     transitions: Sequence[Transition]
     max_duration: float
     timeout_status: RunStatus
-    jacobian_fn: object = None
+    rhs_jac_fn: object = None   # x -> (f, f_x), analytic (hybrid/jacobians.py)
 
     def rhs(self, x: np.ndarray) -> np.ndarray:
         return self.rhs_fn(x)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
-        if self.jacobian_fn is not None:
-            return self.jacobian_fn(x)
-        return _fd_jacobian(self.rhs_fn, x)
+        return self.rhs_jac_fn(x)[1]
 
-
-def _fd_jacobian(f, x: np.ndarray) -> np.ndarray:
-    n = len(x)
-    J = np.empty((n, n))
-    for i in range(n):
-        h = 1e-6 * max(1.0, abs(x[i]))
-        xp, xm = x.copy(), x.copy()
-        xp[i] += h
-        xm[i] -= h
-        J[:, i] = (f(xp) - f(xm)) / (2 * h)
-    return J
+    def rhs_and_jacobian(self, x: np.ndarray):
+        return self.rhs_jac_fn(x)
