@@ -23,33 +23,40 @@ from .orbit import OrbitProblem, OrbitResult, find_orbit, unknowns_of
 
 __all__ = ["HOLD_START", "HomotopyStep", "HomotopyResult", "homotopy_orbit", "params_at"]
 
-#: the held-wheel start: (dotted path, start value); the end value is the target's own
-HOLD_START = (("control.flight_wheel_hold", 40.0), ("control.Pr", 400.0), ("control.Dr", 30.0))
+#: the held-wheel start, relaxed in stages: (dotted path, start value) pairs; the end value
+#: of each is the target's own. Stage 1 softens the stance wheel law, stage 2 removes the
+#: flight hold (MODEL_NOTES: relaxing the stance hold first keeps Newton on the family).
+HOLD_START = ((("control.Pr", 400.0), ("control.Dr", 30.0)),
+              (("control.flight_wheel_hold", 40.0),))
 
 
-def params_at(target: Params, s: float, start=HOLD_START) -> Params:
-    """Parameters at homotopy parameter s in [0, 1] (0: held wheel, 1: target); stiffnesses
-    and dampings are interpolated geometrically when both ends are positive."""
+def _interp(v0: float, v1: float, s: float) -> float:
+    # stiffnesses and dampings: geometric when both ends are positive
+    if v0 > 0 and v1 > 0:
+        return v0 * (v1 / v0) ** s
+    return (1 - s) * v0 + s * v1
+
+
+def params_at(target: Params, stage: int, s: float, start=HOLD_START) -> Params:
+    """Parameters in stage ``stage`` at s in [0, 1]: earlier stages at the target, this one
+    interpolated, later ones still at their start values."""
     p = target
-    for path, v0 in start:
-        sec, name = path.split(".")
-        v1 = getattr(getattr(target, sec), name)
-        if v0 > 0 and v1 > 0:
-            v = v0 * (v1 / v0) ** s
-        else:
-            v = (1 - s) * v0 + s * v1
-        p = replace_path(p, path, float(v))
+    for k, group in enumerate(start):
+        for path, v0 in group:
+            sec, name = path.split(".")
+            v1 = getattr(getattr(target, sec), name)
+            w = 1.0 if k < stage else (s if k == stage else 0.0)
+            p = replace_path(p, path, float(_interp(v0, v1, w)))
     return p
 
 
 @dataclass(frozen=True)
 class HomotopyStep:
+    stage: int
     s: float
     converged: bool
     iterations: int
     residual_norm: float
-    mean_velocity: float | None = None
-    theta_r_range: float | None = None
 
 
 @dataclass(frozen=True)
@@ -68,40 +75,42 @@ def _start_guess(p: Params, hops: int = 12) -> np.ndarray:
     return np.array(res.hops[-1].touchdown_state)
 
 
-def homotopy_orbit(target: Params, *, guess: np.ndarray | None = None, n_steps: int = 12,
+def homotopy_orbit(target: Params, *, guess: np.ndarray | None = None, n_steps: int = 10,
                    start=HOLD_START,
                    progress: Callable[[str], None] | None = None) -> HomotopyResult:
-    """Converge the held-wheel orbit, then continue in s from 0 to 1 to ``target``."""
+    """Converge the held-wheel orbit, then relax each stage in s from 0 to 1."""
+    from ..analysis import newton_solve
+    from .orbit import SCALE
+
     say = progress or (lambda msg: None)
-    p0 = params_at(target, 0.0, start)
     try:
-        g = _start_guess(p0) if guess is None else np.asarray(guess, dtype=float)
+        g = _start_guess(params_at(target, 0, 0.0, start)) if guess is None \
+            else np.asarray(guess, dtype=float)
     except RuntimeError as e:
         return HomotopyResult("no start", None, (), str(e))
     steps: list[HomotopyStep] = []
+    u = unknowns_of(g) if g.size == 12 else g
+    for stage in range(len(start)):
+        def solve_at(s: float, guess_u: np.ndarray, stage=stage) -> ShootingResult:
+            prob = OrbitProblem(params_at(target, stage, s, start))
+            sol = newton_solve(prob.residual, guess_u, jacobian=prob.jacobian, scale=SCALE,
+                               tol=1e-9, max_iter=12)
+            steps.append(HomotopyStep(stage, s, sol.status == ShootingStatus.CONVERGED,
+                                      sol.iterations, float(sol.residual_norm)))
+            say(f"homotopy stage {stage + 1}/{len(start)} s={s:.4f}: {sol.status.value}, "
+                f"|r|={sol.residual_norm:.2e}, {sol.iterations} iterations")
+            return sol
 
-    def solve_at(s: float, u: np.ndarray) -> ShootingResult:
-        from ..analysis import newton_solve
-        from .orbit import SCALE
-        prob = OrbitProblem(params_at(target, s, start))
-        sol = newton_solve(prob.residual, u, jacobian=prob.jacobian, scale=SCALE, tol=1e-9,
-                           max_iter=15)
-        steps.append(HomotopyStep(s, sol.status == ShootingStatus.CONVERGED, sol.iterations,
-                                  float(sol.residual_norm)))
-        say(f"homotopy s={s:.4f}: {sol.status.value}, |r|={sol.residual_norm:.2e}, "
-            f"{sol.iterations} iterations")
-        return sol
-
-    u0 = unknowns_of(g) if g.size == 12 else g
-    cont = continuation(solve_at, np.linspace(0.0, 1.0, n_steps + 1), u0,
-                        min_step=1.0 / (64 * n_steps), secant=True)
-    if cont.status != ContinuationStatus.COMPLETED:
-        last = cont.points[-1].u if cont.points else None
-        orbit = None
-        if last is not None:
-            orbit = find_orbit(params_at(target, cont.points[-1].p, start), last)
-        return HomotopyResult(f"homotopy step failed at s={cont.failed_at:.4g}", orbit,
-                              tuple(steps), cont.message)
-    orbit = find_orbit(target, cont.points[-1].u)
+        cont = continuation(solve_at, np.linspace(0.0, 1.0, n_steps + 1), u,
+                            min_step=1.0 / (64 * n_steps), secant=True)
+        if cont.status != ContinuationStatus.COMPLETED:
+            orbit = None
+            if cont.points:
+                last = cont.points[-1]
+                orbit = find_orbit(params_at(target, stage, last.p, start), last.u)
+            return HomotopyResult(f"homotopy step failed at stage {stage + 1}, "
+                                  f"s={cont.failed_at:.4g}", orbit, tuple(steps), cont.message)
+        u = cont.points[-1].u
+    orbit = find_orbit(target, u)
     return HomotopyResult("converged" if orbit.converged else orbit.status, orbit,
-                          tuple(steps), cont.message)
+                          tuple(steps), "")
