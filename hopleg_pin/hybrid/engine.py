@@ -218,6 +218,10 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
             return mode.rhs(y)
         y0 = np.array(x0, dtype=float)
     t_bound = min(t_stop, t0 + mode.max_duration)
+    if variational:
+        # step-size control on the state only: Phi rides on the steps the state needs (a huge
+        # atol takes its entries out of the error norm); the FD twin checks its accuracy
+        atol = np.concatenate([np.full(n, atol), np.full(n * n, 1e12)])
     solver = DOP853(fun, t0, y0, t_bound, rtol=rtol, atol=atol, max_step=max_step)
     guards = [tr.guard for tr in mode.transitions]
     h_prev = [g(x0) for g in guards]

@@ -20,7 +20,7 @@ from .engine import EventRecord, HybridRun, RunStatus, run_hybrid
 from .leg_system import FLIGHT, LegHybridSystem, is_stance
 
 __all__ = ["default_touchdown_state", "simulate", "SimulationResult", "Trajectory", "Hop",
-           "HOP_KEYS"]
+           "HOP_KEYS", "hops_of_run"]
 
 
 def default_touchdown_state(leg: Leg) -> np.ndarray:
@@ -156,6 +156,17 @@ def simulate(config: Params | Leg | str | Path | None = None, *, case: str | Non
     traj = _trajectory(system, run, sample_dt)
     hop_list = _hops(system, run, traj)
     return SimulationResult(run.status, run.message, hop_list, traj, run, leg.params)
+
+
+def hops_of_run(system: LegHybridSystem, run: HybridRun, x0: np.ndarray,
+                sample_dt: float = 1e-3) -> tuple[list[Hop], Trajectory]:
+    """Per-hop records and trajectory of a run that started just after the impact of the
+    pre-impact touchdown state ``x0`` (as simulate() and the orbit solver make them)."""
+    first = EventRecord("touchdown", 0.0, FLIGHT, run.arcs[0].mode, np.array(x0, dtype=float),
+                        run.arcs[0].x[0].copy())
+    full = HybridRun(run.status, run.arcs, [first, *run.events], run.message)
+    traj = _trajectory(system, full, sample_dt)
+    return _hops(system, full, traj), traj
 
 
 def _leg(config, case) -> Leg:

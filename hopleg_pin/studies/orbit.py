@@ -34,7 +34,7 @@ from ..analysis import (FloquetResult, ShootingResult, ShootingStatus, Simulatio
 from ..body.leg import Leg
 from ..hybrid.engine import HybridRun, RunStatus, run_hybrid
 from ..hybrid.leg_system import FLIGHT, LegHybridSystem
-from ..hybrid.simulate import Hop, simulate
+from ..hybrid.simulate import Hop, hops_of_run
 from ..params import Params
 
 __all__ = ["UNKNOWNS", "OrbitProblem", "OrbitResult", "find_orbit", "unknowns_of",
@@ -70,7 +70,7 @@ class OrbitProblem:
         lim = self.params.limits
         self.rtol, self.atol = lim.rtol, lim.atol
         self.t_max = lim.max_flight_time + lim.max_stance_time
-        self._memo: tuple | None = None
+        self._last: tuple | None = None   # (u, M, DP, run) of the last monodromy
 
     # ------------------------------------------------------------------ one period
     def period(self, x0: np.ndarray, variational: bool = False) -> HybridRun:
@@ -87,6 +87,14 @@ class OrbitProblem:
         return run.status == RunStatus.COMPLETED and run.events[-1].name == "touchdown"
 
     def residual(self, u: np.ndarray) -> np.ndarray:
+        """u(next touchdown) - u, from the variational run, so that the residual and its
+        Jacobian come from one integration (and the residual is one deterministic function
+        whatever Newton asks first)."""
+        run = self.cached_monodromy(u)[2]
+        return unknowns_of(run.events[-1].x_minus) - u
+
+    def plain_residual(self, u: np.ndarray) -> np.ndarray:
+        """The same residual from a run without variational equations (finite differences)."""
         run = self.period(state_of(u))
         if not self._ok(run):
             raise SimulationFailed(f"{run.status.value}: {run.message}")
@@ -116,17 +124,24 @@ class OrbitProblem:
         M = M_inner @ S0
         last = run.events[-1]
         f_end = s.flight_rhs(last.x_minus)
-        DP = poincare_jacobian(M_inner @ G0, f_end, E_ZA)
-        return M, DP[np.ix_(UNKNOWNS, UNKNOWNS)], run
+        DP = poincare_jacobian(M_inner @ G0, f_end, E_ZA)[np.ix_(UNKNOWNS, UNKNOWNS)]
+        self._last = (np.array(u, dtype=float), M, DP, run)
+        return M, DP, run
+
+    def cached_monodromy(self, u: np.ndarray):
+        """monodromy(u), reusing the last one when it was taken at the same u."""
+        if self._last is not None and np.array_equal(self._last[0], u):
+            return self._last[1:]
+        return self.monodromy(u)
 
     def jacobian(self, u: np.ndarray) -> np.ndarray:
-        _, DP, _ = self.monodromy(u)
+        _, DP, _ = self.cached_monodromy(u)
         return DP - np.eye(len(u))
 
     def fd_section_jacobian(self, u: np.ndarray, eps: float = 1e-6) -> np.ndarray:
         """Central finite differences of the whole hybrid section map (independent check)."""
         def f(v):
-            return self.residual(v) + v
+            return self.plain_residual(v) + v
         return _fd(f, u, eps * np.maximum(np.abs(u), SCALE))
 
     def floquet(self, M: np.ndarray, x0: np.ndarray) -> FloquetResult:
@@ -182,15 +197,10 @@ def find_orbit(params: Params | Leg, guess: np.ndarray, *, tol: float = 1e-9,
     prob = OrbitProblem(params)
     g = np.asarray(guess, dtype=float)
     u0 = unknowns_of(g) if g.size == 12 else g
-    cache: dict = {}
-
-    def jac(u):
-        M, DP, run = prob.monodromy(u)
-        cache["last"] = (u.copy(), M, DP)
-        return DP - np.eye(len(u))
-
-    sol: ShootingResult = newton_solve(prob.residual, u0, jacobian=jac, scale=SCALE, tol=tol,
-                                       max_iter=max_iter)
+    # one variational period gives the residual, the Jacobian and, once converged, the
+    # multipliers and indicators: a converged guess costs a single period
+    sol: ShootingResult = newton_solve(prob.residual, u0, jacobian=prob.jacobian, scale=SCALE,
+                                       tol=tol, max_iter=max_iter)
     converged = sol.status == ShootingStatus.CONVERGED
     x0 = state_of(sol.u)
     res = OrbitResult(status=sol.status.value, converged=converged,
@@ -199,12 +209,12 @@ def find_orbit(params: Params | Leg, guess: np.ndarray, *, tol: float = 1e-9,
                       params=prob.params)
     if not (converged and analyse):
         return res
-    M, DP, run = prob.monodromy(sol.u)
+    M, DP, run = prob.cached_monodromy(sol.u)
     fl = prob.floquet(M, x0)
     sec = np.linalg.eigvals(DP)
     sec = sec[np.argsort(-np.abs(sec))]
-    sim = simulate(prob.leg, hops=1, x0=x0)
-    hop = sim.hops[0] if sim.hops else None
+    hops, _ = hops_of_run(prob.system, run, x0)
+    hop = hops[0] if hops else None
     extra = {}
     if check_fd:
         DPfd = prob.fd_section_jacobian(sol.u)
