@@ -38,13 +38,16 @@ def load_cache(path: Path | None = None) -> dict:
 
 
 def cached_guess(p: Params, case: str | None, path: Path | None = None):
-    """(touchdown state, exact) for the case: exact is True when the cache entry was
-    converged for exactly these parameters; None when there is no entry."""
+    """(touchdown state, exact) for ``p``: an entry converged for exactly these parameters
+    (exact = True) wins; else the entry of ``case`` (exact = False); None when neither."""
     entries = load_cache(path)
+    digest = params_digest(p)
+    for e in entries.values():
+        if e.get("params_digest") == digest:
+            return np.array(e["touchdown_state"]), True
     if case is None or case not in entries:
         return None
-    e = entries[case]
-    return np.array(e["touchdown_state"]), e.get("params_digest") == params_digest(p)
+    return np.array(entries[case]["touchdown_state"]), False
 
 
 def store(entries: dict, path: Path | None = None) -> Path:

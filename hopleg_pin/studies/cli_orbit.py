@@ -22,6 +22,9 @@ def add_parser(sub) -> None:
                          "compare the multipliers")
     sp.add_argument("--from-scratch", action="store_true",
                     help="ignore the cached guess: homotopy from a held wheel")
+    sp.add_argument("--checkpoint", metavar="FILE",
+                    help="homotopy checkpoint (default: ~/.cache/hopleg/homotopy-<digest>.json); "
+                         "an interrupted homotopy resumes from it")
     sp.add_argument("--out", metavar="DIR", help="write orbit.json and the orbit trajectory")
     sp.set_defaults(func=cmd_orbit)
 
@@ -88,7 +91,9 @@ def cmd_orbit(args) -> int:
             res = None
     if res is None:
         say("orbit: homotopy from a held wheel (this takes a few minutes)")
-        hres = homotopy_orbit(p, progress=say)
+        from .homotopy import default_checkpoint
+        ck = Path(args.checkpoint) if args.checkpoint else default_checkpoint(p)
+        hres = homotopy_orbit(p, progress=say, checkpoint=ck)
         res = hres.orbit
         if res is None:
             raise CliError(f"no orbit: {hres.status} ({hres.message})")
@@ -141,7 +146,7 @@ def _print_human(s: dict) -> None:
               f"{s['spectral_radius']:.6f})")
         print("nontrivial multipliers:")
         for re, im in s["nontrivial_multipliers"]:
-            print(f"  {re:+.6f} {im:+.6f}i   |mu| = {math.hypot(re, im):.6f}")
+            print(f"  {re:+.6f} {im:+.6f}i   |mu| = {math.hypot(re, im):.3e}")
         print("trivial: " + ", ".join(f"{t['reason']} ({t['value'][0]:+.2e})"
                                       for t in s["trivial_multipliers"]))
     if "fd_multiplier_max_abs_diff" in s:

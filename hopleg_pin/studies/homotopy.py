@@ -9,8 +9,11 @@ requested parameters, each converged orbit the guess for the next.
 
 from __future__ import annotations
 
+import json
 import math
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -19,6 +22,7 @@ from ..analysis import ContinuationStatus, ShootingResult, ShootingStatus, conti
 from ..hybrid.simulate import default_touchdown_state, simulate
 from ..body.leg import Leg
 from ..params import Params, replace_path
+from .cache import params_digest
 from .orbit import OrbitProblem, OrbitResult, find_orbit, unknowns_of
 
 __all__ = ["HOLD_START", "HomotopyStep", "HomotopyResult", "homotopy_orbit", "params_at"]
@@ -75,33 +79,77 @@ def _start_guess(p: Params, hops: int = 12) -> np.ndarray:
     return np.array(res.hops[-1].touchdown_state)
 
 
+def default_checkpoint(target: Params) -> Path:
+    """Where an interrupted homotopy for ``target`` is resumed from."""
+    root = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "hopleg"
+    return root / f"homotopy-{params_digest(target)}.json"
+
+
+def _load_checkpoint(path: Path | None, target: Params):
+    if path is None or not path.exists():
+        return None
+    try:
+        d = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if d.get("params_digest") != params_digest(target):
+        return None
+    return int(d["stage"]), float(d["s"]), np.array(d["u"])
+
+
+def _save_checkpoint(path: Path | None, target: Params, stage: int, s: float,
+                     u: np.ndarray) -> None:
+    if path is None:
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(json.dumps(dict(params_digest=params_digest(target), stage=stage, s=s,
+                                   u=[float(v) for v in u])))
+    tmp.replace(path)
+
+
 def homotopy_orbit(target: Params, *, guess: np.ndarray | None = None, n_steps: int = 10,
-                   start=HOLD_START,
+                   start=HOLD_START, checkpoint: Path | None = None,
                    progress: Callable[[str], None] | None = None) -> HomotopyResult:
-    """Converge the held-wheel orbit, then relax each stage in s from 0 to 1."""
+    """Converge the held-wheel orbit, then relax each stage in s from 0 to 1.
+
+    With ``checkpoint`` every converged step is saved there, and a later call with the same
+    target resumes from the last saved step (an interrupted run loses at most one step).
+    """
     from ..analysis import newton_solve
     from .orbit import SCALE
 
     say = progress or (lambda msg: None)
-    try:
-        g = _start_guess(params_at(target, 0, 0.0, start)) if guess is None \
-            else np.asarray(guess, dtype=float)
-    except RuntimeError as e:
-        return HomotopyResult("no start", None, (), str(e))
     steps: list[HomotopyStep] = []
-    u = unknowns_of(g) if g.size == 12 else g
-    for stage in range(len(start)):
+    resume = _load_checkpoint(checkpoint, target) if guess is None else None
+    first_stage, s_from = 0, 0.0
+    if resume is not None:
+        first_stage, s_from, u = resume
+        say(f"homotopy: resuming from {checkpoint} (stage {first_stage + 1}, s={s_from:.4f})")
+    else:
+        try:
+            g = _start_guess(params_at(target, 0, 0.0, start)) if guess is None \
+                else np.asarray(guess, dtype=float)
+        except RuntimeError as e:
+            return HomotopyResult("no start", None, (), str(e))
+        u = unknowns_of(g) if g.size == 12 else g
+    for stage in range(first_stage, len(start)):
         def solve_at(s: float, guess_u: np.ndarray, stage=stage) -> ShootingResult:
             prob = OrbitProblem(params_at(target, stage, s, start))
             sol = newton_solve(prob.residual, guess_u, jacobian=prob.jacobian, scale=SCALE,
                                tol=1e-9, max_iter=12)
-            steps.append(HomotopyStep(stage, s, sol.status == ShootingStatus.CONVERGED,
-                                      sol.iterations, float(sol.residual_norm)))
+            ok = sol.status == ShootingStatus.CONVERGED
+            steps.append(HomotopyStep(stage, s, ok, sol.iterations, float(sol.residual_norm)))
+            if ok:
+                _save_checkpoint(checkpoint, target, stage, s, sol.u)
             say(f"homotopy stage {stage + 1}/{len(start)} s={s:.4f}: {sol.status.value}, "
                 f"|r|={sol.residual_norm:.2e}, {sol.iterations} iterations")
             return sol
 
-        cont = continuation(solve_at, np.linspace(0.0, 1.0, n_steps + 1), u,
+        s0 = s_from if stage == first_stage else 0.0
+        grid = np.concatenate([[s0], np.linspace(0.0, 1.0, n_steps + 1)[1:]])
+        grid = grid[grid >= s0]
+        cont = continuation(solve_at, grid if len(grid) > 1 else [s0, 1.0], u,
                             min_step=1.0 / (64 * n_steps), secant=True)
         if cont.status != ContinuationStatus.COMPLETED:
             orbit = None
