@@ -386,3 +386,26 @@ def test_continuation_reports_where_it_failed():
     np.testing.assert_allclose(out.u[:, 0], np.sqrt(out.p), rtol=1e-9)
     first = continuation(solve_at, [3.0, 4.0], [1.0])
     assert first.status is ContinuationStatus.STEP_FAILED and first.failed_at == 3.0
+
+
+# ------------------------------------------------------------------------------------------
+# pseudo-arclength continuation through folds (an S-shaped branch)
+
+def test_pseudo_arclength_passes_two_folds():
+    from hopleg_pin.analysis import pseudo_arclength
+
+    def F(u, p):
+        return np.array([u[0] ** 3 - 3.0 * u[0] - p])
+
+    def Fu(u, p):
+        return np.array([[3.0 * u[0] ** 2 - 3.0]])
+
+    res = pseudo_arclength(F, Fu, np.array([-2.0]), -2.0, 3.0, ds=0.2, ds_max=0.5)
+    assert res.status == "completed", res.message
+    assert len(res.folds) == 2
+    assert abs(res.folds[0] - 2.0) < 0.2 and abs(res.folds[1] + 2.0) < 0.2
+    end = res.end
+    assert end.p == 3.0 and abs(end.u[0] ** 3 - 3 * end.u[0] - 3.0) < 1e-9 and end.u[0] > 2.0
+    # natural continuation cannot do this: it would jump branches at the first fold
+    ps = [pt.p for pt in res.points]
+    assert max(ps) > 2.0 - 1e-6 and min(ps[len(ps) // 2:]) < -1.5
