@@ -32,7 +32,7 @@ class ArclengthPoint:
 
 @dataclass(frozen=True)
 class ArclengthResult:
-    status: str                      # 'completed', 'step_too_small', 'max_steps'
+    status: str                      # 'completed', 'step_too_small', 'max_steps', 'left_range'
     points: tuple[ArclengthPoint, ...]
     message: str = ""
     folds: tuple[float, ...] = ()    # parameter values where dp/ds changed sign
@@ -47,11 +47,17 @@ def pseudo_arclength(F: Callable[[np.ndarray, float], np.ndarray],
                      u0: np.ndarray, p0: float, p_end: float, *, scale=None,
                      ds: float = 0.05, ds_min: float = 1e-4, ds_max: float = 0.25,
                      max_steps: int = 200, tol: float = 1e-9, dp_fd: float = 1e-6,
-                     progress: Callable[[str], None] | None = None) -> ArclengthResult:
+                     p_range: tuple[float, float] | None = None,
+                     progress: Callable[[str], None] | None = None,
+                     on_point: Callable[[float, np.ndarray], None] | None = None
+                     ) -> ArclengthResult:
     """Follow the branch through the converged ``(u0, p0)`` toward ``p_end``.
 
     ``F(u, p)`` may raise :class:`SimulationFailed`; ``F_u(u, p)`` is dF/du. ``scale``: the
     typical size of each unknown (arclength is measured in ``u / scale`` and ``p``).
+    ``on_point(p, u)`` is called at every converged point (e.g. to write a checkpoint).
+    ``p_range``: the walk ends with status ``left_range`` when the branch leaves it (a
+    branch that folds back past its start does not lead to ``p_end``).
     """
     say = progress or (lambda m: None)
     u = np.asarray(u0, dtype=float).copy()
@@ -115,7 +121,14 @@ def pseudo_arclength(F: Callable[[np.ndarray, float], np.ndarray],
             say(f"arclength: fold near p={fold:.6g}")
         u, p, t = u_new, p_new, t_new
         points.append(ArclengthPoint(p, u.copy(), sol.iterations))
+        if on_point is not None:
+            on_point(p, u)
         say(f"arclength: p={p:.6g} ({sol.iterations} corrector iterations, ds={ds:.3g})")
+        if p_range is not None and not (p_range[0] <= p <= p_range[1]):
+            return ArclengthResult("left_range", tuple(points),
+                                   f"the branch left [{p_range[0]}, {p_range[1]}] at "
+                                   f"p={p:.6g}" + (f" after folds at {folds}" if folds else ""),
+                                   tuple(folds))
         if (p - p_end) * direction >= 0.0:
             # land exactly on p_end from the last point
             sol = newton_solve(lambda v: F(v * s, p_end),

@@ -18,7 +18,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..analysis import ContinuationStatus, ShootingResult, ShootingStatus, continuation
+from ..analysis import ShootingStatus, pseudo_arclength
 from ..hybrid.simulate import default_touchdown_state, simulate
 from ..body.leg import Leg
 from ..params import Params, replace_path
@@ -108,10 +108,11 @@ def _save_checkpoint(path: Path | None, target: Params, stage: int, s: float,
     tmp.replace(path)
 
 
-def homotopy_orbit(target: Params, *, guess: np.ndarray | None = None, n_steps: int = 10,
+def homotopy_orbit(target: Params, *, guess: np.ndarray | None = None, ds: float = 0.05,
                    start=HOLD_START, checkpoint: Path | None = None,
                    progress: Callable[[str], None] | None = None) -> HomotopyResult:
-    """Converge the held-wheel orbit, then relax each stage in s from 0 to 1.
+    """Converge the held-wheel orbit, then relax each stage in s from 0 to 1 by
+    pseudo-arclength continuation (folds of the branch are passed, not stopped at).
 
     With ``checkpoint`` every converged step is saved there, and a later call with the same
     target resumes from the last saved step (an interrupted run loses at most one step).
@@ -134,31 +135,45 @@ def homotopy_orbit(target: Params, *, guess: np.ndarray | None = None, n_steps: 
             return HomotopyResult("no start", None, (), str(e))
         u = unknowns_of(g) if g.size == 12 else g
     for stage in range(first_stage, len(start)):
-        def solve_at(s: float, guess_u: np.ndarray, stage=stage) -> ShootingResult:
-            prob = OrbitProblem(params_at(target, stage, s, start))
-            sol = newton_solve(prob.residual, guess_u, jacobian=prob.jacobian, scale=SCALE,
-                               tol=1e-9, max_iter=12)
-            ok = sol.status == ShootingStatus.CONVERGED
-            steps.append(HomotopyStep(stage, s, ok, sol.iterations, float(sol.residual_norm)))
-            if ok:
-                _save_checkpoint(checkpoint, target, stage, s, sol.u)
-            say(f"homotopy stage {stage + 1}/{len(start)} s={s:.4f}: {sol.status.value}, "
-                f"|r|={sol.residual_norm:.2e}, {sol.iterations} iterations")
-            return sol
+        problems: dict[float, OrbitProblem] = {}
+
+        def prob_at(s: float, stage=stage) -> OrbitProblem:
+            if s not in problems:
+                if len(problems) > 8:
+                    problems.clear()
+                problems[s] = OrbitProblem(params_at(target, stage, s, start))
+            return problems[s]
 
         s0 = s_from if stage == first_stage else 0.0
-        grid = np.concatenate([[s0], np.linspace(0.0, 1.0, n_steps + 1)[1:]])
-        grid = grid[grid >= s0]
-        cont = continuation(solve_at, grid if len(grid) > 1 else [s0, 1.0], u,
-                            min_step=1.0 / (64 * n_steps), secant=True)
-        if cont.status != ContinuationStatus.COMPLETED:
+        sol = newton_solve(prob_at(s0).residual, u, jacobian=prob_at(s0).jacobian,
+                           scale=SCALE, tol=1e-9, max_iter=12)
+        steps.append(HomotopyStep(stage, s0, sol.status == ShootingStatus.CONVERGED,
+                                  sol.iterations, float(sol.residual_norm)))
+        if sol.status != ShootingStatus.CONVERGED:
+            return HomotopyResult(f"homotopy start failed at stage {stage + 1}, s={s0:.4g}",
+                                  None, tuple(steps), sol.message)
+        say(f"homotopy stage {stage + 1}/{len(start)}: converged at s={s0:.4f}")
+
+        def on_point(s: float, uu: np.ndarray, stage=stage) -> None:
+            steps.append(HomotopyStep(stage, s, True, 0, 0.0))
+            _save_checkpoint(checkpoint, target, stage, s, uu)
+
+        arc = pseudo_arclength(lambda uu, s: prob_at(s).residual(uu),
+                               lambda uu, s: prob_at(s).jacobian(uu), sol.u, s0, 1.0,
+                               scale=SCALE, ds=ds, ds_min=1e-4, ds_max=0.3, max_steps=80,
+                               p_range=(-0.05, 1.05),
+                               progress=lambda m, k=stage: say(f"stage {k + 1}: {m}"),
+                               on_point=on_point)
+        if arc.status != "completed":
             orbit = None
-            if cont.points:
-                last = cont.points[-1]
-                orbit = find_orbit(params_at(target, stage, last.p, start), last.u)
+            if arc.end is not None:
+                orbit = find_orbit(params_at(target, stage, arc.end.p, start), arc.end.u)
             return HomotopyResult(f"homotopy step failed at stage {stage + 1}, "
-                                  f"s={cont.failed_at:.4g}", orbit, tuple(steps), cont.message)
-        u = cont.points[-1].u
+                                  f"s={arc.end.p if arc.end else s0:.4g}", orbit,
+                                  tuple(steps), arc.message)
+        u = arc.end.u
+        if stage + 1 < len(start):
+            _save_checkpoint(checkpoint, target, stage + 1, 0.0, u)
     orbit = find_orbit(target, u)
     return HomotopyResult("converged" if orbit.converged else orbit.status, orbit,
                           tuple(steps), "")
