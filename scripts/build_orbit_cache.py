@@ -1,12 +1,13 @@
 #!/usr/bin/env python
 """Re-derive the orbit cache (hopleg_pin/data/orbit_cache.json) from scratch.
 
-    python scripts/build_orbit_cache.py [--cases B_held A B C] [--output FILE]
+    python scripts/build_orbit_cache.py [--cases B_held B A C] [--output FILE]
 
-``B_held`` is the homotopy start (case B's gains with the wheel held stiffly), converged by
-Newton from a simulated guess; A, B, C are continued from it by the held-wheel homotopy
-(pseudo-arclength in each stage, then K_v for A and C). Progress goes to stderr; each
-converged entry is written at once, so an interrupted run keeps what it found.
+``B_held`` is the held-wheel start (case B's gains, stance P_r = 400, D_r = 30, flight hold
+40 N m/rad), converged by Newton from a short simulation. ``B`` follows the default route
+(simulate to the stable orbit at P_Pi = 0.002, then continue P_Pi to the paper's 0.01); ``A``
+and ``C`` are continued from ``B`` in K_v. Progress goes to stderr; each converged entry is
+written at once, so an interrupted run keeps what it found.
 """
 
 from __future__ import annotations
@@ -20,28 +21,30 @@ import numpy as np
 
 from hopleg_pin import load_params
 from hopleg_pin.studies.cache import cache_path, load_cache, params_digest, store
-from hopleg_pin.studies.homotopy import HOLD_START, _start_guess, homotopy_orbit, params_at
+from hopleg_pin.studies.homotopy import (HOLD_ROUTE, KV_ROUTE, homotopy_orbit, params_at,
+                                         start_guess)
 from hopleg_pin.studies.orbit import find_orbit
 
 
 def derive(name: str, entries: dict, say) -> dict | None:
     base = load_params()
     if name == "B_held":
-        p = params_at(base.case("B"), 0, 0.0, HOLD_START)
-        res = find_orbit(p, _start_guess(p), analyse=False)
-        note = "homotopy start: case B gains, wheel held (stance Pr=400, Dr=30, flight hold 40)"
+        p = params_at(base.case("B"), 0, 0.0, HOLD_ROUTE.stages)
+        res = find_orbit(p, start_guess(p, HOLD_ROUTE.start_hops), analyse=False)
+        note = "held-wheel start: case B gains, stance Pr=400, Dr=30, flight hold 40 Nm/rad"
+    elif name == "B" or "B" not in entries:
+        p = base.case(name)
+        h = homotopy_orbit(p, progress=say)
+        res = h.orbit
+        note = f"case {name}: default route (stable orbit at P_Pi=0.002, continued)"
     else:
         p = base.case(name)
-        start = entries.get("B_held")
-        guess = np.array(start["touchdown_state"]) if start else None
-        h = homotopy_orbit(p, guess=guess, progress=say)
+        h = homotopy_orbit(p, route=KV_ROUTE, guess=np.array(entries["B"]["touchdown_state"]),
+                           progress=say)
         res = h.orbit
-        if res is None or not res.converged:
-            say(f"{name}: {h.status} {h.message}")
-            return None
-        note = f"case {name}, continued from B_held by the held-wheel homotopy"
-    if not res.converged:
-        say(f"{name}: {res.status} {res.message}")
+        note = f"case {name}: continued in K_v from case B"
+    if res is None or not res.converged:
+        say(f"{name}: no orbit ({'none' if res is None else res.status})")
         return None
     return dict(touchdown_state=[float(v) for v in res.touchdown_state],
                 params_digest=params_digest(p), note=note)
@@ -49,7 +52,7 @@ def derive(name: str, entries: dict, say) -> dict | None:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--cases", nargs="+", default=["B_held", "A", "B", "C"])
+    ap.add_argument("--cases", nargs="+", default=["B_held", "B", "A", "C"])
     ap.add_argument("--output", type=Path, default=cache_path())
     args = ap.parse_args()
     entries = load_cache(args.output) if args.output.exists() else {}

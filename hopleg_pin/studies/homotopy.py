@@ -1,47 +1,70 @@
-"""Finding the first orbit: a homotopy from a held wheel to the requested parameters.
+"""Finding the first orbit: a homotopy from an easy start to the requested parameters.
 
-Simulating from a guess does not find the paper's orbits (MODEL_NOTES: the flight hip loop is
-unstable in early ascent). With the wheel held stiffly (stance P_r, D_r large and a flight
-hold on the wheel angle, a departure from the paper used only here) the hop is tame and
-Newton converges from a simulated guess; the path then relaxes the hold step by step to the
-requested parameters, each converged orbit the guess for the next.
+Simulating from a crude guess does not find the orbit at the paper's gains (MODEL_NOTES: the
+flight hip loop is unstable in early ascent). A *route* starts where the orbit is easy to
+find, converges it, and then moves the parameters to the requested ones in stages, each
+converged orbit the guess for the next (natural continuation with a secant predictor and
+step halving, every step checkpointed):
+
+- ``PPI_ROUTE`` (default): with a small foot-placement gain P_Pi = 0.002 and K_v = 0 the
+  hopping leg has a stable orbit (an attractor), reached by simulating a few hundred hops
+  from the default touchdown state and polished by Newton; then P_Pi goes to the target's,
+  then K_v.
+- ``HOLD_ROUTE``: the wheel held stiffly (stance P_r = 400, D_r = 30, a flight hold of
+  40 N m/rad — a departure from the paper used only as a start); Newton converges from a
+  short simulation; then the holds are relaxed. Under the default reading this branch folds
+  back near P_r ~ 270 (found by pseudo-arclength), so it does not reach the paper's gains.
 """
 
 from __future__ import annotations
 
 import json
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
-from ..analysis import ShootingStatus, pseudo_arclength
-from ..hybrid.simulate import default_touchdown_state, simulate
+from ..analysis import ShootingResult, ShootingStatus, continuation, newton_solve
 from ..body.leg import Leg
+from ..hybrid.simulate import default_touchdown_state, simulate
 from ..params import Params, replace_path
 from .cache import params_digest
-from .orbit import OrbitProblem, OrbitResult, find_orbit, unknowns_of
+from .orbit import SCALE, OrbitProblem, OrbitResult, find_orbit, unknowns_of
 
-__all__ = ["HOLD_START", "HomotopyStep", "HomotopyResult", "homotopy_orbit", "params_at"]
+__all__ = ["Route", "PPI_ROUTE", "HOLD_ROUTE", "KV_ROUTE", "start_guess", "HOLD_START", "HomotopyStep",
+           "HomotopyResult", "homotopy_orbit", "params_at", "default_checkpoint"]
 
-#: the held-wheel start, relaxed in stages: (dotted path, start value) pairs; the end value
-#: of each is the target's own. Stage 1 softens the stance wheel law, stage 2 removes the
-#: flight hold (MODEL_NOTES: relaxing the stance hold first keeps Newton on the family).
-HOLD_START = ((("control.Pr", 400.0), ("control.Dr", 30.0)),
-              (("control.flight_wheel_hold", 40.0),))
+
+@dataclass(frozen=True)
+class Route:
+    """Start values ``stages[k] = ((path, start value), ...)``, moved to the target's values
+    stage by stage; ``start_hops`` hops are simulated at the start to get Newton's guess."""
+
+    name: str
+    stages: tuple[tuple[tuple[str, float], ...], ...]
+    start_hops: int
+    steps_per_stage: int = 40
+
+
+PPI_ROUTE = Route("ppi", ((("control.P_Pi", 0.002),), (("control.Kv", 0.0),)), 450)
+HOLD_ROUTE = Route("hold", ((("control.Pr", 400.0), ("control.Dr", 30.0)),
+                            (("control.flight_wheel_hold", 40.0),)), 12)
+HOLD_START = HOLD_ROUTE.stages
+#: from a converged orbit of case B to another K_v (A, C): one stage
+KV_ROUTE = Route("kv", ((("control.Kv", 0.0),),), 0)
 
 
 def _interp(v0: float, v1: float, s: float) -> float:
-    # stiffnesses and dampings: geometric when both ends are positive
-    if v0 > 0 and v1 > 0:
+    # stiffnesses and dampings spanning decades: geometric when both ends are positive
+    if v0 > 0 and v1 > 0 and max(v0, v1) / min(v0, v1) > 10:
         return v0 * (v1 / v0) ** s
     return (1 - s) * v0 + s * v1
 
 
-def params_at(target: Params, stage: int, s: float, start=HOLD_START) -> Params:
+def params_at(target: Params, stage: int, s: float,
+              start: Sequence = PPI_ROUTE.stages) -> Params:
     """Parameters in stage ``stage`` at s in [0, 1]: earlier stages at the target, this one
     interpolated, later ones still at their start values."""
     p = target
@@ -65,18 +88,10 @@ class HomotopyStep:
 
 @dataclass(frozen=True)
 class HomotopyResult:
-    status: str                 # 'converged' or 'homotopy step failed at s=...' or 'no start'
+    status: str                 # 'converged', 'homotopy step failed at ...', 'no start'
     orbit: OrbitResult | None
     steps: tuple[HomotopyStep, ...] = field(default_factory=tuple)
     message: str = ""
-
-
-def _start_guess(p: Params, hops: int = 12) -> np.ndarray:
-    leg = Leg(p)
-    res = simulate(leg, hops=hops, x0=default_touchdown_state(leg))
-    if not res.hops:
-        raise RuntimeError(f"the start simulation did not complete a hop ({res.status.value})")
-    return np.array(res.hops[-1].touchdown_state)
 
 
 def default_checkpoint(target: Params) -> Path:
@@ -85,95 +100,94 @@ def default_checkpoint(target: Params) -> Path:
     return root / f"homotopy-{params_digest(target)}.json"
 
 
-def _load_checkpoint(path: Path | None, target: Params):
+def _load_checkpoint(path: Path | None, target: Params, route: Route):
     if path is None or not path.exists():
         return None
     try:
         d = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
-    if d.get("params_digest") != params_digest(target):
+    if d.get("params_digest") != params_digest(target) or d.get("route") != route.name:
         return None
     return int(d["stage"]), float(d["s"]), np.array(d["u"])
 
 
-def _save_checkpoint(path: Path | None, target: Params, stage: int, s: float,
+def _save_checkpoint(path: Path | None, target: Params, route: Route, stage: int, s: float,
                      u: np.ndarray) -> None:
     if path is None:
         return
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".part")
-    tmp.write_text(json.dumps(dict(params_digest=params_digest(target), stage=stage, s=s,
-                                   u=[float(v) for v in u])))
+    tmp.write_text(json.dumps(dict(params_digest=params_digest(target), route=route.name,
+                                   stage=stage, s=s, u=[float(v) for v in u])))
     tmp.replace(path)
 
 
-def homotopy_orbit(target: Params, *, guess: np.ndarray | None = None, ds: float = 0.05,
-                   start=HOLD_START, checkpoint: Path | None = None,
+def start_guess(p: Params, hops: int) -> np.ndarray:
+    """The last touchdown state of ``hops`` hops simulated from the default touchdown."""
+    leg = Leg(p)
+    res = simulate(leg, hops=hops, x0=default_touchdown_state(leg), sample_dt=0.05)
+    if not res.hops:
+        raise RuntimeError(f"the start simulation did not complete a hop ({res.status.value})")
+    x = np.array(res.hops[-1].touchdown_state)
+    x[0] = 0.0
+    return x
+
+
+def homotopy_orbit(target: Params, *, route: Route = PPI_ROUTE,
+                   guess: np.ndarray | None = None, checkpoint: Path | None = None,
                    progress: Callable[[str], None] | None = None) -> HomotopyResult:
-    """Converge the held-wheel orbit, then relax each stage in s from 0 to 1 by
-    pseudo-arclength continuation (folds of the branch are passed, not stopped at).
+    """Converge the orbit at the route's start, then move stage by stage to ``target``.
 
-    With ``checkpoint`` every converged step is saved there, and a later call with the same
-    target resumes from the last saved step (an interrupted run loses at most one step).
+    With ``checkpoint`` every converged step is saved there and a later call for the same
+    target and route resumes from the last one (an interruption loses at most one step).
     """
-    from ..analysis import newton_solve
-    from .orbit import SCALE
-
     say = progress or (lambda msg: None)
     steps: list[HomotopyStep] = []
-    resume = _load_checkpoint(checkpoint, target) if guess is None else None
+    resume = _load_checkpoint(checkpoint, target, route) if guess is None else None
     first_stage, s_from = 0, 0.0
     if resume is not None:
         first_stage, s_from, u = resume
         say(f"homotopy: resuming from {checkpoint} (stage {first_stage + 1}, s={s_from:.4f})")
     else:
+        p0 = params_at(target, 0, 0.0, route.stages)
         try:
-            g = _start_guess(params_at(target, 0, 0.0, start)) if guess is None \
+            if guess is None:
+                say(f"homotopy: simulating {route.start_hops} hops at the start of route "
+                    f"{route.name!r}")
+            g = start_guess(p0, route.start_hops) if guess is None \
                 else np.asarray(guess, dtype=float)
         except RuntimeError as e:
             return HomotopyResult("no start", None, (), str(e))
         u = unknowns_of(g) if g.size == 12 else g
-    for stage in range(first_stage, len(start)):
-        problems: dict[float, OrbitProblem] = {}
-
-        def prob_at(s: float, stage=stage) -> OrbitProblem:
-            if s not in problems:
-                if len(problems) > 8:
-                    problems.clear()
-                problems[s] = OrbitProblem(params_at(target, stage, s, start))
-            return problems[s]
+    for stage in range(first_stage, len(route.stages)):
+        def solve_at(s: float, guess_u: np.ndarray, stage=stage) -> ShootingResult:
+            prob = OrbitProblem(params_at(target, stage, s, route.stages))
+            sol = newton_solve(prob.residual, guess_u, jacobian=prob.jacobian, scale=SCALE,
+                               tol=1e-9, max_iter=12)
+            ok = sol.status == ShootingStatus.CONVERGED
+            steps.append(HomotopyStep(stage, s, ok, sol.iterations, float(sol.residual_norm)))
+            if ok:
+                _save_checkpoint(checkpoint, target, route, stage, s, sol.u)
+            say(f"homotopy stage {stage + 1}/{len(route.stages)} s={s:.4f}: "
+                f"{sol.status.value}, |r|={sol.residual_norm:.2e}, {sol.iterations} it")
+            return sol
 
         s0 = s_from if stage == first_stage else 0.0
-        sol = newton_solve(prob_at(s0).residual, u, jacobian=prob_at(s0).jacobian,
-                           scale=SCALE, tol=1e-9, max_iter=12)
-        steps.append(HomotopyStep(stage, s0, sol.status == ShootingStatus.CONVERGED,
-                                  sol.iterations, float(sol.residual_norm)))
-        if sol.status != ShootingStatus.CONVERGED:
-            return HomotopyResult(f"homotopy start failed at stage {stage + 1}, s={s0:.4g}",
-                                  None, tuple(steps), sol.message)
-        say(f"homotopy stage {stage + 1}/{len(start)}: converged at s={s0:.4f}")
-
-        def on_point(s: float, uu: np.ndarray, stage=stage) -> None:
-            steps.append(HomotopyStep(stage, s, True, 0, 0.0))
-            _save_checkpoint(checkpoint, target, stage, s, uu)
-
-        arc = pseudo_arclength(lambda uu, s: prob_at(s).residual(uu),
-                               lambda uu, s: prob_at(s).jacobian(uu), sol.u, s0, 1.0,
-                               scale=SCALE, ds=ds, ds_min=1e-4, ds_max=0.3, max_steps=80,
-                               p_range=(-0.05, 1.05),
-                               progress=lambda m, k=stage: say(f"stage {k + 1}: {m}"),
-                               on_point=on_point)
-        if arc.status != "completed":
+        grid = np.linspace(0.0, 1.0, route.steps_per_stage + 1)
+        grid = np.concatenate([[s0], grid[grid > s0]])
+        cont = continuation(solve_at, grid, u, secant=True,
+                            min_step=1.0 / (64 * route.steps_per_stage))
+        if cont.status.value != "completed":
             orbit = None
-            if arc.end is not None:
-                orbit = find_orbit(params_at(target, stage, arc.end.p, start), arc.end.u)
+            if cont.points:
+                last = cont.points[-1]
+                orbit = find_orbit(params_at(target, stage, last.p, route.stages), last.u)
             return HomotopyResult(f"homotopy step failed at stage {stage + 1}, "
-                                  f"s={arc.end.p if arc.end else s0:.4g}", orbit,
-                                  tuple(steps), arc.message)
-        u = arc.end.u
-        if stage + 1 < len(start):
-            _save_checkpoint(checkpoint, target, stage + 1, 0.0, u)
+                                  f"s={cont.failed_at:.4g}", orbit, tuple(steps), cont.message)
+        u = cont.points[-1].u
+        if stage + 1 < len(route.stages):
+            _save_checkpoint(checkpoint, target, route, stage + 1, 0.0, u)
     orbit = find_orbit(target, u)
     return HomotopyResult("converged" if orbit.converged else orbit.status, orbit,
                           tuple(steps), "")
