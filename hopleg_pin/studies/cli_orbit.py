@@ -67,6 +67,7 @@ def orbit_summary(res, params) -> dict:
 
 def cmd_orbit(args) -> int:
     from ..cli import CliError, _jsonable, _params, _write_atomic
+    from ..params import params_to_dict
     from .cache import cached_guess
     from .homotopy import homotopy_orbit
     from .orbit import find_orbit
@@ -90,13 +91,17 @@ def cmd_orbit(args) -> int:
             say(f"orbit: Newton from the cached guess: {res.status}; trying the homotopy")
             res = None
     if res is None:
-        say("orbit: homotopy from a held wheel (this takes a few minutes)")
+        say("orbit: homotopy from an easy start (this takes a few minutes)")
         from .homotopy import default_checkpoint
         ck = Path(args.checkpoint) if args.checkpoint else default_checkpoint(p)
         hres = homotopy_orbit(p, progress=say, checkpoint=ck)
         res = hres.orbit
         if res is None:
-            raise CliError(f"no orbit: {hres.status} ({hres.message})")
+            fail = dict(status=hres.status, converged=False, stable=None,
+                        message=hres.message, parameters=params_to_dict(p))
+            print(json.dumps(_jsonable(fail), indent=2) if args.json else
+                  f"status: {hres.status}\n{hres.message}")
+            return 1
         if args.check_fd and res.converged and res.fd_multipliers is None:
             res = find_orbit(p, res.touchdown_state, check_fd=True)
     summary = orbit_summary(res, p)

@@ -127,8 +127,10 @@ def start_guess(p: Params, hops: int) -> np.ndarray:
     """The last touchdown state of ``hops`` hops simulated from the default touchdown."""
     leg = Leg(p)
     res = simulate(leg, hops=hops, x0=default_touchdown_state(leg), sample_dt=0.05)
-    if not res.hops:
-        raise RuntimeError(f"the start simulation did not complete a hop ({res.status.value})")
+    if len(res.hops) < hops:
+        raise RuntimeError(f"the start simulation ended after {len(res.hops)} of {hops} hops "
+                           f"({res.status.value}: {res.message}); the route's start is not "
+                           f"an attractor here")
     x = np.array(res.hops[-1].touchdown_state)
     x[0] = 0.0
     return x
