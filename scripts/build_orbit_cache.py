@@ -30,7 +30,7 @@ def derive(name: str, entries: dict, say) -> dict | None:
     base = load_params()
     if name == "B_held":
         p = params_at(base.case("B"), 0, 0.0, HOLD_ROUTE.stages)
-        res = find_orbit(p, start_guess(p, HOLD_ROUTE.start_hops), analyse=False)
+        res = find_orbit(p, start_guess(p, HOLD_ROUTE.start_hops, False), analyse=False)
         note = "held-wheel start: case B gains, stance Pr=400, Dr=30, flight hold 40 Nm/rad"
     elif name == "B" or "B" not in entries:
         p = base.case(name)

@@ -46,11 +46,13 @@ class Route:
     stages: tuple[tuple[tuple[str, float], ...], ...]
     start_hops: int
     steps_per_stage: int = 40
+    start_must_settle: bool = True  # all start hops must complete (the start is an attractor)
 
 
 PPI_ROUTE = Route("ppi", ((("control.P_Pi", 0.002),), (("control.Kv", 0.0),)), 450)
 HOLD_ROUTE = Route("hold", ((("control.Pr", 400.0), ("control.Dr", 30.0)),
-                            (("control.flight_wheel_hold", 40.0),)), 12)
+                            (("control.flight_wheel_hold", 40.0),)), 12,
+                   start_must_settle=False)
 HOLD_START = HOLD_ROUTE.stages
 #: from a converged orbit of case B to another K_v (A, C): one stage
 KV_ROUTE = Route("kv", ((("control.Kv", 0.0),),), 0)
@@ -123,11 +125,12 @@ def _save_checkpoint(path: Path | None, target: Params, route: Route, stage: int
     tmp.replace(path)
 
 
-def start_guess(p: Params, hops: int) -> np.ndarray:
-    """The last touchdown state of ``hops`` hops simulated from the default touchdown."""
+def start_guess(p: Params, hops: int, must_settle: bool = True) -> np.ndarray:
+    """The last touchdown state of ``hops`` hops simulated from the default touchdown
+    (``must_settle``: all of them must complete, else a good-enough last hop will do)."""
     leg = Leg(p)
     res = simulate(leg, hops=hops, x0=default_touchdown_state(leg), sample_dt=0.05)
-    if len(res.hops) < hops:
+    if not res.hops or (must_settle and len(res.hops) < hops):
         raise RuntimeError(f"the start simulation ended after {len(res.hops)} of {hops} hops "
                            f"({res.status.value}: {res.message}); the route's start is not "
                            f"an attractor here")
@@ -157,7 +160,7 @@ def homotopy_orbit(target: Params, *, route: Route = PPI_ROUTE,
             if guess is None:
                 say(f"homotopy: simulating {route.start_hops} hops at the start of route "
                     f"{route.name!r}")
-            g = start_guess(p0, route.start_hops) if guess is None \
+            g = start_guess(p0, route.start_hops, route.start_must_settle) if guess is None \
                 else np.asarray(guess, dtype=float)
         except RuntimeError as e:
             return HomotopyResult("no start", None, (), str(e))
