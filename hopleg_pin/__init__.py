@@ -6,7 +6,9 @@ phases, events, simulation) -> ``analysis`` (shooting, monodromy, Floquet); ``vi
 """
 
 from .body import Leg, load_leg
+from .hybrid.simulate import SimulationResult, simulate
 from .params import ParameterError, Params, load_params, replace_path
 
-__all__ = ["Leg", "load_leg", "Params", "ParameterError", "load_params", "replace_path"]
+__all__ = ["Leg", "load_leg", "simulate", "SimulationResult", "Params", "ParameterError",
+           "load_params", "replace_path"]
 __version__ = "0.1.0"
