@@ -165,3 +165,29 @@ def test_failed_period_is_a_status_not_an_exception():
     u[1] = -40.0  # absurd landing speed: the leg folds and falls
     with pytest.raises(SimulationFailed):
         prob.residual(u)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["A", "B", "C"])
+def test_paper_cases_converge_and_monodromy_matches_fd(case):
+    """The orbits of the paper's cases (cached guesses): converged, and the variational +
+    saltation monodromy agrees with finite differences of the hybrid flow to 1e-5."""
+    entry = load_cache().get(case)
+    if entry is None:
+        pytest.skip(f"no cached orbit for case {case}")
+    p = load_params().case(case)
+    res = find_orbit(p, np.array(entry["touchdown_state"]), check_fd=True)
+    assert res.converged and res.residual_norm < 1e-9
+    assert res.fd_multiplier_max_abs_diff <= 1e-5
+    assert not res.floquet.unmatched
+    # direction of locomotion follows K_v (forward for A, backward for C), as in the paper
+    if case == "A":
+        assert res.hop.mean_velocity > res_velocity("B")
+    if case == "C":
+        assert res.hop.mean_velocity < 0
+
+
+def res_velocity(case):
+    entry = load_cache()[case]
+    return find_orbit(load_params().case(case), np.array(entry["touchdown_state"]),
+                      analyse=True).hop.mean_velocity
