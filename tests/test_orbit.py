@@ -142,7 +142,7 @@ def test_multipliers_do_not_depend_on_coordinates(held_orbit):
     prob = OrbitProblem(p)
     s = prob.system
     x0 = res.touchdown_state
-    x_plus, key = s.impact(x0), s._stance_after_impact(x0)
+    x_plus, key = s.impact(x0), s.stance_after_impact(x0)
     stop = dict(stop=lambda e: e.name == "touchdown", rtol=1e-10, atol=1e-10,
                 variational=True)
     run_paper = run_hybrid(s, key, x_plus, **stop)

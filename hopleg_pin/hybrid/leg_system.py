@@ -79,7 +79,7 @@ class LegHybridSystem:
         ]
         self._fall = fall
         touchdown = Transition(Guard("touchdown", lambda x: x[1], -1, grad=_unit(1)),
-                               target=self._stance_after_impact, reset=self.impact,
+                               target=self.stance_after_impact, reset=self.impact,
                                reset_jacobian=self.impact_jacobian)
         self._flight_transitions = (touchdown, *fall)
 
@@ -231,7 +231,9 @@ class LegHybridSystem:
         p = self.data.impulse_c
         return np.array([p[0], p[2]])
 
-    def _stance_after_impact(self, x_minus: np.ndarray) -> Hashable:
+    def stance_after_impact(self, x_minus: np.ndarray) -> Hashable:
+        """The stance mode the impact at x_minus leads to: the sign state of (7)-(8) from the
+        post-impact joint velocities."""
         xp = self.impact(x_minus)
         return stance_key(_sign(xp[9]), _sign(xp[10]))
 

@@ -137,7 +137,7 @@ def simulate(config: Params | Leg | str | Path | None = None, *, case: str | Non
         raise ValueError(f"x0: zA = {x0[1]} m; allowed: a touchdown state with zA = 0")
     lim = leg.params.limits
     x_plus = system.impact(x0)
-    key = system._stance_after_impact(x0)
+    key = system.stance_after_impact(x0)
     first = EventRecord("touchdown", 0.0, FLIGHT, key, x0.copy(), x_plus)
     count = [0]
 

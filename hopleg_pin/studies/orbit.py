@@ -78,7 +78,7 @@ class OrbitProblem:
         (stopped there with the impact not yet applied to the returned x_minus)."""
         s = self.system
         x_plus = s.impact(x0)
-        key = s._stance_after_impact(x0)
+        key = s.stance_after_impact(x0)
         return run_hybrid(s, key, x_plus, stop=lambda e: e.name == "touchdown",
                           t_max=self.t_max, rtol=self.rtol, atol=self.atol,
                           variational=variational)
@@ -117,7 +117,7 @@ class OrbitProblem:
         s = self.system
         G0 = self.impact_jacobian(x0)
         x0p = s.impact(x0)
-        key = s._stance_after_impact(x0)
+        key = s.stance_after_impact(x0)
         S0 = saltation_matrix(s.flight_rhs(x0), s.mode(key).rhs(x0p), G0, E_ZA)
         inner = HybridRun(run.status, run.arcs, run.events[:-1])
         M_inner = monodromy_from_run(inner)  # from just after the first impact to T-
