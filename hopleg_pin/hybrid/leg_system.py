@@ -101,19 +101,40 @@ class LegHybridSystem:
             raise KeyError(f"unknown mode {key!r}")
         _, s12, s23 = key
         direction = -1 if self.leg.params.readings.liftoff == "push_to_pull" else 0
-        trs = (
-            Transition(Guard("liftoff", lambda x: self.stance_accel(x, s12, s23)[1][1],
-                             direction, grad=lambda x: liftoff_gradient(self, x, s12, s23)),
-                       target=lambda x: FLIGHT),
-            Transition(Guard("switch_th12", lambda x: x[9], -s12, grad=_unit(9)),
-                       target=lambda x, k=stance_key(-s12, s23): k),
-            Transition(Guard("switch_th23", lambda x: x[10], -s23, grad=_unit(10)),
-                       target=lambda x, k=stance_key(s12, -s23): k),
-            *self._fall,
-        )
-        return _Mode(key, lambda x: self.stance_rhs(x, s12, s23), trs, lim.max_stance_time,
-                     RunStatus.NO_LIFTOFF,
-                     rhs_jac_fn=lambda x: stance_rhs_jacobian(self, x, s12, s23))
+        sliding = 0 in (s12, s23)
+        trs = [Transition(Guard("liftoff", lambda x: self.stance_accel(x, s12, s23)[1][1],
+                                direction, grad=None if sliding else
+                                (lambda x: liftoff_gradient(self, x, s12, s23))),
+                          target=lambda x: FLIGHT)]
+        for j, (name, sj, idx) in enumerate((("th12", s12, 9), ("th23", s23, 10))):
+            if sj != 0:
+                trs.append(Transition(Guard(f"switch_{name}", lambda x, i=idx: x[i], -sj,
+                                            grad=_unit(idx)),
+                                      target=lambda x, jt=3 + j: self._after_switch(
+                                          x, s12, s23, jt)))
+            else:
+                k = sum(1 for s_ in (s12, s23)[:j] if s_ == 0)
+                # released when the torque needed to hold it exceeds what the law can give;
+                # it then moves the way the needed torque pushes, against the law's torque
+                trs.append(Transition(
+                    Guard(f"release_{name}", lambda x, k=k: self.friction_bound(x) - abs(
+                        self.stuck_torques(x, s12, s23)[k]), -1),
+                    target=lambda x, k=k, j=j: self._released(x, s12, s23, j, k)))
+        trs.extend(self._fall)
+        if sliding:
+            def both(x):
+                f = self.stance_rhs(x, s12, s23)
+                return f, _fd_jacobian(lambda y: self.stance_rhs(y, s12, s23), x)
+        else:
+            def both(x):
+                return stance_rhs_jacobian(self, x, s12, s23)
+        return _Mode(key, lambda x: self.stance_rhs(x, s12, s23), tuple(trs),
+                     lim.max_stance_time, RunStatus.NO_LIFTOFF, rhs_jac_fn=both)
+
+    def _released(self, x, s12, s23, j, k) -> Hashable:
+        u = self.stuck_torques(x, s12, s23)[k]
+        s_new = -1 if u > 0 else 1  # the law's torque -a s_new then equals +a sign(u)
+        return stance_key(s_new, s23) if j == 0 else stance_key(s12, s_new)
 
     # ---------------------------------------------------------------- vector fields
     def _pin_state(self, x: np.ndarray):
@@ -188,15 +209,61 @@ class LegHybridSystem:
                          MC - leg.kC * (q[4] - leg.alpha23), MD])
 
     def stance_accel(self, x: np.ndarray, s12: int, s23: int) -> tuple[np.ndarray, np.ndarray]:
-        """(qdd, contact force [Fx, Fz] on the tiptoe, Fz > 0 pushing) in stance."""
-        q, v, qp, vp = self._pin_state(x)
-        tau = self._stance_tau(q, v, self._energy(q, v, qp, vp), s12, s23)
-        a = pin.constraintDynamics(self.model, self.data, qp, vp, tau, self.cmodels,
-                                   self.cdatas, self.prox).tolist()
-        lam = self.data.lambda_c.tolist()
+        """(qdd, contact force [Fx, Fz] on the tiptoe, Fz > 0 pushing) in stance.
+
+        A sign 0 marks a joint stuck on its switching surface (Filippov sliding of the
+        friction-like sgn() law when E > E0): its control torque is the one that keeps its
+        velocity at zero (see :meth:`stuck_torques`)."""
+        a, lam, _ = self._stance_solve(x, s12, s23)
         # f_G (13): the tiptoe is pinned, its acceleration is exactly zero
         qdd = np.array([0.0, 0.0, -a[2], a[3], a[4], a[5] + a[2] + a[3] + a[4]])
         return qdd, np.array([lam[0], lam[2]])
+
+    def _stance_solve(self, x, s12, s23):
+        q, v, qp, vp = self._pin_state(x)
+        tau = self._stance_tau(q, v, self._energy(q, v, qp, vp), s12, s23)
+        a = pin.constraintDynamics(self.model, self.data, qp, vp, tau, self.cmodels,
+                                   self.cdatas, self.prox)
+        lam = self.data.lambda_c.copy()
+        stuck = [j for j, sj in ((3, s12), (4, s23)) if sj == 0]
+        if not stuck:
+            return a.tolist(), lam.tolist(), ()
+        # qdd and lambda are affine in the stuck joints' torques: solve for the torques that
+        # keep their accelerations at zero
+        cols_a, cols_l = [], []
+        for j in stuck:
+            t1 = tau.copy()
+            t1[j] += 1.0
+            a1 = pin.constraintDynamics(self.model, self.data, qp, vp, t1, self.cmodels,
+                                        self.cdatas, self.prox)
+            cols_a.append(a1 - a)
+            cols_l.append(self.data.lambda_c - lam)
+        A = np.array([[c[j] for c in cols_a] for j in stuck])
+        u = np.linalg.solve(A, -a[stuck])
+        a = a + sum(uk * c for uk, c in zip(u, cols_a))
+        lam = lam + sum(uk * c for uk, c in zip(u, cols_l))
+        return a.tolist(), lam.tolist(), tuple(float(uk) for uk in u)
+
+    def stuck_torques(self, x: np.ndarray, s12: int, s23: int) -> tuple[float, ...]:
+        """Control torques of the stuck joints (sign 0) that hold them still [N m]."""
+        return self._stance_solve(x, s12, s23)[2]
+
+    def friction_bound(self, x: np.ndarray) -> float:
+        """P_E (E - E0): the largest torque the sgn() law can hold a joint with [N m]
+        (negative when E < E0: then it pushes and never holds)."""
+        return self.gains.PE * (self.energy(x) - self.gains.E0)
+
+    def _after_switch(self, x: np.ndarray, s12: int, s23: int, joint: int) -> Hashable:
+        """The stance mode after th12' (joint 3) or th23' (joint 4) reaches zero: stuck if
+        the law can hold the joint there (|torque needed| <= P_E (E - E0)), else the flip."""
+        stuck = (0, s23) if joint == 3 else (s12, 0)
+        u = self.stuck_torques(x, *stuck)
+        k = 0 if joint == 3 else (1 if s12 == 0 else 0)
+        bound = self.friction_bound(x)
+        # a margin keeps the release guard from starting at zero
+        if abs(u[k] if len(u) > 1 else u[0]) < bound - 1e-9 * max(1.0, abs(bound)):
+            return stance_key(*stuck)
+        return stance_key(-s12, s23) if joint == 3 else stance_key(s12, -s23)
 
     def stance_rhs(self, x: np.ndarray, s12: int, s23: int) -> np.ndarray:
         qdd, _ = self.stance_accel(x, s12, s23)
@@ -268,3 +335,15 @@ class _Mode:
 
     def rhs_and_jacobian(self, x: np.ndarray):
         return self.rhs_jac_fn(x)
+
+
+def _fd_jacobian(f, x: np.ndarray) -> np.ndarray:
+    """Central differences (sliding modes have no analytic Jacobian)."""
+    J = np.empty((len(x), len(x)))
+    for i in range(len(x)):
+        h = 1e-6 * max(1.0, abs(x[i]))
+        xp, xm = x.copy(), x.copy()
+        xp[i] += h
+        xm[i] -= h
+        J[:, i] = (f(xp) - f(xm)) / (2 * h)
+    return J

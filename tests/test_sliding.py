@@ -1,0 +1,52 @@
+"""Filippov sliding of the sgn() ground law: with E > E0 the law acts like friction and a
+joint can stick at zero velocity; the stuck mode holds it there with the torque it needs,
+within the law's bound P_E (E - E0), and releases it when that bound is reached."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hopleg_pin import simulate
+from hopleg_pin.body.leg import Leg
+from hopleg_pin.hybrid.leg_system import LegHybridSystem, is_stance
+
+
+@pytest.fixture(scope="module")
+def sticking_run():
+    # case A from the default touchdown: the first flight pumps E far above E0, and in the
+    # second stance the ankle sticks (before sliding was modelled this run ended there)
+    res = simulate(case="A", hops=2)
+    stuck = [a for a in res.run.arcs if is_stance(a.mode) and 0 in a.mode[1:]]
+    if not stuck:
+        pytest.skip("no stuck arc in this run")
+    return res, stuck
+
+
+def test_run_goes_on_through_the_sliding_mode(sticking_run):
+    res, stuck = sticking_run
+    assert res.status.value != "sliding"
+    names = [e.name for e in res.run.events]
+    assert any(n.startswith("release_") for n in names) or res.status.value != "completed"
+
+
+def test_stuck_joint_stays_still_within_the_bound(sticking_run):
+    res, stuck = sticking_run
+    system = LegHybridSystem(Leg(res.params))
+    for arc in stuck:
+        _, s12, s23 = arc.mode
+        idx = [i for i, s_ in ((9, s12), (10, s23)) if s_ == 0]
+        assert np.max(np.abs(arc.x[:, idx])) < 1e-6
+        for x in arc.x:
+            u = np.abs(system.stuck_torques(x, s12, s23))
+            assert np.all(u <= system.friction_bound(x) + 1e-6)
+
+
+def test_release_happens_at_the_bound(sticking_run):
+    res, _ = sticking_run
+    system = LegHybridSystem(Leg(res.params))
+    releases = [e for e in res.run.events if e.name.startswith("release_")]
+    for ev in releases:
+        _, s12, s23 = ev.mode_before
+        u = np.abs(system.stuck_torques(ev.x_minus, s12, s23))
+        assert np.min(np.abs(u - system.friction_bound(ev.x_minus))) < 1e-6
