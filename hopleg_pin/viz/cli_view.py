@@ -140,7 +140,7 @@ def load_trajectory(path: str | Path):
 def studies_orbit_trajectory(leg, *, case: str | None = None, periods: int = 3,
                              progress=None):
     """The periodic orbit of ``leg``'s parameters as ``hopleg orbit`` finds it (Newton from
-    the cached touchdown state of ``case``, else homotopy from a held wheel), simulated for
+    the cached touchdown state of ``case``, else the homotopy), simulated for
     ``periods`` hops from its touchdown state."""
     from ..hybrid.simulate import simulate
 
@@ -160,10 +160,12 @@ def studies_orbit_trajectory(leg, *, case: str | None = None, periods: int = 3,
         if not res.converged:
             res = None
     if res is None:
-        say("orbit: homotopy from a held wheel (this takes a few minutes)")
+        say("orbit: homotopy from an easy start (this takes a few minutes)")
         h = homotopy_orbit(p, progress=say)
         res = h.orbit
-        if res is None or not res.converged:
+        # a failed homotopy may return the last converged point of its path, at other
+        # parameters: that is not this orbit
+        if h.status != "converged" or res is None or not res.converged:
             raise _UsageError(f"--orbit: no periodic orbit found ({h.status}: {h.message}); "
                               f"use --hops N to watch a simulation instead")
     return simulate(leg, hops=periods, x0=res.touchdown_state).trajectory
