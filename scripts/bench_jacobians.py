@@ -18,20 +18,14 @@ import numpy as np
 
 from hopleg_pin import load_leg
 from hopleg_pin.hybrid import jacobians as jm
+from hopleg_pin.hybrid.engine import central_differences
 from hopleg_pin.hybrid.leg_system import LegHybridSystem
 
 
 def fd(f, x, h=1e-5):
-    """Central differences, as the engine's fallback (_fd_jacobian) does them."""
-    n = len(x)
-    cols = []
-    for i in range(n):
-        hi = h * max(1.0, abs(x[i]))
-        xp, xm = x.copy(), x.copy()
-        xp[i] += hi
-        xm[i] -= hi
-        cols.append((np.atleast_1d(f(xp)) - np.atleast_1d(f(xm))) / (2 * hi))
-    return np.array(cols).T
+    """Central differences with the engine's helper (the fallback the analytic Jacobians
+    replace)."""
+    return central_differences(f, x, h * np.maximum(np.abs(x), 1.0))
 
 
 def per_call(fn, number):

@@ -26,7 +26,7 @@ from scipy.integrate import DOP853
 from scipy.optimize import brentq
 
 __all__ = ["Guard", "Transition", "Mode", "HybridSystem", "Arc", "EventRecord", "RunStatus",
-           "HybridRun", "run_hybrid"]
+           "HybridRun", "run_hybrid", "central_differences"]
 
 Vector = np.ndarray
 
@@ -176,15 +176,19 @@ class HybridRun:
         return self.events[-1].mode_after if self.events else self.arcs[0].mode
 
 
-def _numeric_grad(fn: Callable[[Vector], float], x: Vector) -> Vector:
-    g = np.empty_like(x)
-    for i in range(len(x)):
-        h = 1e-6 * max(1.0, abs(x[i]))
+def central_differences(fn: Callable[[Vector], np.ndarray | float], x: Vector,
+                        steps: np.ndarray | None = None) -> np.ndarray:
+    """Central-difference Jacobian of ``fn`` at ``x`` (columns d fn / d x_i); the step for
+    x_i is ``steps[i]``, by default 1e-6 max(1, |x_i|). A scalar ``fn`` gives one row."""
+    x = np.asarray(x, dtype=float)
+    h = 1e-6 * np.maximum(np.abs(x), 1.0) if steps is None else np.broadcast_to(steps, x.shape)
+    cols = []
+    for i in range(x.size):
         xp, xm = x.copy(), x.copy()
-        xp[i] += h
-        xm[i] -= h
-        g[i] = (fn(xp) - fn(xm)) / (2 * h)
-    return g
+        xp[i] += h[i]
+        xm[i] -= h[i]
+        cols.append((np.atleast_1d(fn(xp)) - np.atleast_1d(fn(xm))) / (2 * h[i]))
+    return np.column_stack(cols)
 
 
 def _start_only(t0: float, y0: np.ndarray):
@@ -324,7 +328,8 @@ def run_hybrid(system: HybridSystem, mode_key: Hashable, x0: Vector, *, t0: floa
             rec_kw = dict(
                 f_minus=mode.rhs(x_minus), f_plus=new_mode.rhs(x_plus),
                 g_x=(np.eye(n) if tr.reset_jacobian is None else tr.reset_jacobian(x_minus)),
-                h_x=(g.grad(x_minus) if g.grad is not None else _numeric_grad(g.fn, x_minus)))
+                h_x=(g.grad(x_minus) if g.grad is not None
+                     else central_differences(g.fn, x_minus)[0]))
         ev = EventRecord(tr.guard.name, t, key, new_key, x_minus, x_plus, **rec_kw)
         events.append(ev)
         x, key = x_plus, new_key

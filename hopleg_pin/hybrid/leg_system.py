@@ -24,7 +24,7 @@ import pinocchio as pin
 
 from ..body.leg import C_PIN, T_INV, T_PIN, Leg
 from .control import FlightSignals, flight_torques, Gains, flight_hip_torque, ground_torque_values, hip_rest_angle
-from .engine import Guard, RunStatus, Transition
+from .engine import Guard, RunStatus, Transition, central_differences
 from .jacobians import (flight_rhs_jacobian, impact_jacobian, liftoff_gradient,
                         stance_rhs_jacobian)
 
@@ -124,7 +124,8 @@ class LegHybridSystem:
         if sliding:
             def both(x):
                 f = self.stance_rhs(x, s12, s23)
-                return f, _fd_jacobian(lambda y: self.stance_rhs(y, s12, s23), x)
+                # stuck modes have no analytic Jacobian
+                return f, central_differences(lambda y: self.stance_rhs(y, s12, s23), x)
         else:
             def both(x):
                 return stance_rhs_jacobian(self, x, s12, s23)
@@ -335,15 +336,3 @@ class _Mode:
 
     def rhs_and_jacobian(self, x: np.ndarray):
         return self.rhs_jac_fn(x)
-
-
-def _fd_jacobian(f, x: np.ndarray) -> np.ndarray:
-    """Central differences (sliding modes have no analytic Jacobian)."""
-    J = np.empty((len(x), len(x)))
-    for i in range(len(x)):
-        h = 1e-6 * max(1.0, abs(x[i]))
-        xp, xm = x.copy(), x.copy()
-        xp[i] += h
-        xm[i] -= h
-        J[:, i] = (f(xp) - f(xm)) / (2 * h)
-    return J

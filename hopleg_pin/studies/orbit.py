@@ -32,7 +32,7 @@ from ..analysis import (FloquetResult, ShootingResult, ShootingStatus, Simulatio
                         floquet, match_multipliers, monodromy_from_run, newton_solve,
                         poincare_jacobian, saltation_matrix)
 from ..body.leg import Leg
-from ..hybrid.engine import HybridRun, RunStatus, run_hybrid
+from ..hybrid.engine import HybridRun, RunStatus, central_differences, run_hybrid
 from ..hybrid.leg_system import FLIGHT, LegHybridSystem
 from ..hybrid.simulate import Hop, hops_of_run
 from ..params import Params
@@ -103,10 +103,7 @@ class OrbitProblem:
     # ------------------------------------------------------------------ monodromy
     def impact_jacobian(self, x: np.ndarray) -> np.ndarray:
         """d(x+)/d(x-) of the impact map (16)."""
-        fn = getattr(self.system, "impact_jacobian", None)
-        if fn is not None:
-            return fn(x)
-        return _fd(self.system.impact, x)
+        return self.system.impact_jacobian(x)
 
     def monodromy(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, HybridRun]:
         """(M full 12x12 over one period, DP the 10x10 section-map Jacobian, the run)."""
@@ -142,24 +139,11 @@ class OrbitProblem:
         """Central finite differences of the whole hybrid section map (independent check)."""
         def f(v):
             return self.plain_residual(v) + v
-        return _fd(f, u, eps * np.maximum(np.abs(u), SCALE))
+        return central_differences(f, u, eps * np.maximum(np.abs(u), SCALE))
 
     def floquet(self, M: np.ndarray, x0: np.ndarray) -> FloquetResult:
         return floquet(M, (("time shift", self.system.flight_rhs(x0)), ("symmetry", E_XA)),
                        n_zero=3, tol=1e-5, angle_tol=1e-3, zero_tol=1e-7)
-
-
-def _fd(fn, x, h=None):
-    x = np.asarray(x, dtype=float)
-    n = x.size
-    h = 1e-7 * np.maximum(np.abs(x), 1.0) if h is None else np.broadcast_to(h, (n,))
-    cols = []
-    for i in range(n):
-        xp, xm = x.copy(), x.copy()
-        xp[i] += h[i]
-        xm[i] -= h[i]
-        cols.append((np.asarray(fn(xp)) - np.asarray(fn(xm))) / (2 * h[i]))
-    return np.column_stack(cols)
 
 
 @dataclass(frozen=True)
