@@ -145,6 +145,9 @@ class Readings:
                    choices=("absolute", "relative"))
     pi_a_sign: float = _p("sense of Pi_A: +1 makes forward motion of a CoM above A positive",
                           "1", -1.0, 1.0)
+    pi_a_wheel_spin: bool = _p("Pi_A includes the wheel's own spin J_r th_r' (true), or not "
+                               "(false: Pi_A is then the generalized momentum dT/d(th1') of the "
+                               "paper's coordinates, in which th_r is absolute)", "-")
     energy_includes_springs: bool = _p("E = T + U_gravity (+ spring energy if true)", "-")
     swap_spring_stiffness: bool = _p("read Table 2 as k_B = 1300, k_C = 1200 (swap order)", "-")
     liftoff: str = _p("lift-off rule: 'push_to_pull' (vertical force crosses from pushing to "

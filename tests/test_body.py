@@ -201,9 +201,22 @@ def test_standing_configuration(leg, ref, params):
 
 def test_angular_momentum_about_tiptoe_equals_sum_over_bodies(leg, ref):
     for q, v in states(leg, vscale=2.0):
-        Pi = leg.angular_momentum_about_tiptoe(q, v, relative=False)
+        Pi = leg.angular_momentum_about_tiptoe(q, v, relative=False, wheel_spin=True)
         Pref = ref.angular_momentum_about(q, v, q[:2])
         assert Pi == pytest.approx(Pref, rel=1e-10, abs=1e-10)
+
+
+def test_angular_momentum_without_wheel_spin_is_generalized_momentum_of_th1(leg):
+    """With th_r absolute, turning th1 alone rotates foot, shank and thigh rigidly about A
+    and only translates the wheel, so dT/d(th1') = (H v)[th1] is Pi_A without the wheel's
+    spin J_r th_r' (which enters L_y as -J_r th_r')."""
+    Jr = leg.params.body.wheel.inertia
+    for q, v in states(leg, 6, seed=7, vscale=2.0):
+        p_th1 = float((leg.mass_matrix(q) @ v)[2])
+        Pi = leg.angular_momentum_about_tiptoe(q, v, relative=False, wheel_spin=False)
+        assert Pi == pytest.approx(p_th1, rel=1e-10, abs=1e-10)
+        full = leg.angular_momentum_about_tiptoe(q, v, relative=False, wheel_spin=True)
+        assert full == pytest.approx(Pi - Jr * v[5], rel=1e-10, abs=1e-10)
 
 
 def test_angular_momentum_relative_velocities(leg, ref):
@@ -212,7 +225,7 @@ def test_angular_momentum_relative_velocities(leg, ref):
     for q, v in states(leg, 4, vscale=2.0):
         v_rel = v.copy()
         v_rel[:2] = 0.0
-        Pi = leg.angular_momentum_about_tiptoe(q, v, relative=True)
+        Pi = leg.angular_momentum_about_tiptoe(q, v, relative=True, wheel_spin=True)
         assert Pi == pytest.approx(ref.angular_momentum_about(q, v_rel, q[:2]), rel=1e-10,
                                    abs=1e-10)
 
@@ -223,7 +236,7 @@ def test_angular_momentum_sign_forward_motion_above_A(leg):
     q = leg.standing_configuration()
     v = np.zeros(6)
     v[0] = 1.0                    # translate everything forward; A, G move at +1 m/s
-    Pi = leg.angular_momentum_about_tiptoe(q, v, relative=False)
+    Pi = leg.angular_momentum_about_tiptoe(q, v, relative=False, wheel_spin=True)
     zG = leg.com(q)[1]
     assert Pi == pytest.approx(leg.mass * zG * 1.0, rel=1e-10)
     assert Pi > 0
@@ -231,11 +244,11 @@ def test_angular_momentum_sign_forward_motion_above_A(leg):
     # together, i.e. th1 increases with th12, th23 fixed, and the wheel turns with it
     w = np.array([0, 0, 1.0, 0, 0, -1.0])
     assert leg.com_velocity(q, w)[0] > 0
-    assert leg.angular_momentum_about_tiptoe(q, w, relative=False) > 0
+    assert leg.angular_momentum_about_tiptoe(q, w, relative=False, wheel_spin=True) > 0
     # a wheel spinning in the +psi sense (from +x toward +z: top moving backward) alone
     w = np.zeros(6)
     w[5] = 1.0
-    assert leg.angular_momentum_about_tiptoe(q, w, relative=False) == \
+    assert leg.angular_momentum_about_tiptoe(q, w, relative=False, wheel_spin=True) == \
         pytest.approx(-leg.params.body.wheel.inertia, rel=1e-12)
 
 
@@ -257,7 +270,7 @@ def test_angular_momentum_conserved_in_free_flight_without_torques():
         qq, vv = x[:6], x[6:]
         d = leg.com(qq) - qq[:2]
         vg = leg.com_velocity(qq, vv)
-        return leg.angular_momentum_about_tiptoe(qq, vv, relative=False) - \
+        return leg.angular_momentum_about_tiptoe(qq, vv, relative=False, wheel_spin=True) - \
             leg.mass * (d[1] * vg[0] - d[0] * vg[1])
 
     L0 = LG(sol.y[:, 0])

@@ -272,7 +272,7 @@ def test_forward_motion_places_foot_forward(leg):
         s = on.flight_signals(x[:6], x[6:])
         assert np.sign(s.Pi_A) == sign
         assert s.Pi_A == pytest.approx(
-            leg.angular_momentum_about_tiptoe(x[:6], x[6:], relative=False), rel=1e-12)
+            leg.angular_momentum_about_tiptoe(x[:6], x[6:]), rel=1e-12)
         moved = toe_minus_com_after(on, x) - toe_minus_com_after(off, x)
         assert np.sign(moved) == sign
 

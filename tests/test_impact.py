@@ -71,8 +71,8 @@ def test_angular_momentum_about_toe_conserved(system, leg, touchdowns):
     for x in touchdowns:
         q, v = x[:6], x[6:]
         vp = system.impact(x)[6:]
-        before = leg.angular_momentum_about_tiptoe(q, v, relative=False)
-        after = leg.angular_momentum_about_tiptoe(q, vp, relative=False)
+        before = leg.angular_momentum_about_tiptoe(q, v, relative=False, wheel_spin=True)
+        after = leg.angular_momentum_about_tiptoe(q, vp, relative=False, wheel_spin=True)
         assert after == pytest.approx(before, rel=1e-9, abs=1e-9)
 
 
@@ -121,7 +121,7 @@ def test_impulse_of_falling_rigid_leg(system, leg):
     assert 0.0 < P[1] <= leg.mass * abs(x[7]) + 1e-9
     # G above A and a vertical fall: Pi_A = 0 before, so also after
     vp = system.impact(x)[6:]
-    assert leg.angular_momentum_about_tiptoe(x[:6], vp, relative=False) == \
+    assert leg.angular_momentum_about_tiptoe(x[:6], vp, relative=False, wheel_spin=True) == \
         pytest.approx(0.0, abs=1e-9)
 
 

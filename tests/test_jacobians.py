@@ -199,3 +199,17 @@ def test_workspace_refuses_a_vector_field_it_does_not_reproduce(leg):
     s.stance_rhs = lambda x, a, b: rhs(x, a, b) + 1.0  # a law jacobians.py does not know
     with pytest.raises(RuntimeError, match="update jacobians.py"):
         LegJacobians(s)
+
+
+@pytest.mark.parametrize("pi_a", ["absolute", "relative"])
+@pytest.mark.parametrize("spin", [True, False])
+def test_pi_a_wheel_spin_reading(pi_a, spin):
+    """Pi_A with and without the wheel's spin: the analytic flight Jacobian (its th_r'
+    column carries the -P P_Pi J_r term when the spin is left out) against FD."""
+    p = params_with(load_params(), **{"readings.pi_a": pi_a, "readings.pi_a_wheel_spin": spin,
+                                      "Kv": 0.3})
+    s = LegHybridSystem(Leg(p))
+    for x in _states(s, 2, 5):
+        f, J = flight_rhs_jacobian(s, x)
+        np.testing.assert_allclose(f, s.flight_rhs(x), rtol=1e-12, atol=1e-10)
+        assert_close(J, fd_jac(s.flight_rhs, x), what=f"flight, wheel spin {spin}")

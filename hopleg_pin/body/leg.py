@@ -148,15 +148,20 @@ class Leg:
         return out
 
     def angular_momentum_about_tiptoe(self, q: np.ndarray, v: np.ndarray,
-                                      relative: bool | None = None) -> float:
+                                      relative: bool | None = None,
+                                      wheel_spin: bool | None = None) -> float:
         """Pi_A: angular momentum of the whole leg about the tiptoe A [kg m^2/s].
 
         Positive when a CoM above A moves forward (the y component of r x p, times the
         ``pi_a_sign`` reading). ``relative`` (default: the ``pi_a`` reading) takes the
-        velocities relative to the moving tiptoe instead of absolute ones.
+        velocities relative to the moving tiptoe instead of absolute ones. With the
+        ``pi_a_wheel_spin`` reading false (or ``wheel_spin=False``) the wheel's own spin
+        J_r th_r' is left out: Pi_A is then dT/d(th1'), the generalized momentum of th1.
         """
         if relative is None:
             relative = self.params.readings.pi_a == "relative"
+        if wheel_spin is None:
+            wheel_spin = self.params.readings.pi_a_wheel_spin
         qp, vp = self.to_pin(q, v)
         hg = pin.computeCentroidalMomentum(self.model, self.data, qp, vp)
         c = self.data.com[0]
@@ -165,6 +170,9 @@ class Leg:
         if relative:
             px, pz = px - self.mass * v[0], pz - self.mass * v[1]
         Ly = hg.angular[1] + r[1] * px - r[0] * pz          # y component of (G-A) x p
+        if not wheel_spin:
+            # the wheel turns by th_r about -y, so its spin adds -J_r th_r' to L_y
+            Ly += self.params.body.wheel.inertia * v[5]
         return self.params.readings.pi_a_sign * float(Ly)
 
     # ---------------------------------------------------------------- configurations

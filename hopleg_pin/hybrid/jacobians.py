@@ -90,6 +90,7 @@ class LegJacobians:
         self.springs_in_energy = bool(leg.springs_in_energy)
         self.relative_pi = bool(system.relative_pi)
         self.pi_sign = float(system.pi_sign)
+        self.pi_spin_removed = float(system.pi_spin_removed)
         self.hip_rest = float(system.hip_rest)
         self.hip = bool(g.wheel_angle_is_hip)
         self.extension_only = bool(getattr(g, "extension_only", False))
@@ -190,7 +191,7 @@ class LegJacobians:
         else:
             pxr, pzr, rel = px, pz, 0.0
         sg = self.pi_sign
-        Pi = sg * (Lg + rz * pxr - rx * pzr)
+        Pi = sg * (Lg + rz * pxr - rx * pzr + self.pi_spin_removed * x[11])
         P, D = g.P, g.D
         k = P * g.P_Pi * sg
         # hip law (5)-(6) and its gradient as combinations of the rows of dh_G/dq and A_g
@@ -216,6 +217,7 @@ class LegJacobians:
         row[5] -= g.flight_wheel_hold
         row[6] += D + k * rel * rz
         row[7] -= k * rel * rx
+        row[11] -= k * self.pi_spin_removed
         tau = np.array([0.0, 0.0, 0.0, -g.DB * v3 - self.kB * (q3 - self.a12),
                         -g.DC * v4 - self.kC * (q4 - self.a23), MD])
         ddq_dq, ddq_dv, Minv = pin.computeABADerivatives(model, data, qp, vp, tau)

@@ -72,6 +72,9 @@ class LegHybridSystem:
         self.prox = pin.ProximalSettings(1e-14, _PROX_MU, 10)
         self.relative_pi = leg.params.readings.pi_a == "relative"
         self.pi_sign = leg.params.readings.pi_a_sign
+        # J_r when Pi_A leaves out the wheel's spin (which contributes -J_r th_r' to L_y)
+        self.pi_spin_removed = 0.0 if leg.params.readings.pi_a_wheel_spin else \
+            float(leg.params.body.wheel.inertia)
         self._modes: dict[Hashable, "_Mode"] = {}
         fall = [
             Transition(Guard("fall_hip", self._hip_height_margin, -1), status=RunStatus.FELL),
@@ -162,6 +165,7 @@ class LegHybridSystem:
             Ly = Lg + rz * (px - self.mass * v[0]) - rx * (pz - self.mass * v[1])
         else:
             Ly = Lg + rz * px - rx * pz
+        Ly += self.pi_spin_removed * v[5]
         return FlightSignals(q[0], v[0], cx, px / self.mass, self.pi_sign * Ly)
 
     def _spring_tau(self, q: np.ndarray) -> np.ndarray:

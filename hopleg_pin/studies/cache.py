@@ -23,10 +23,18 @@ def cache_path() -> Path:
     return Path(str(resources.files("hopleg_pin") / "data" / "orbit_cache.json"))
 
 
+# fields added after entries were cached: left out of the digest at the value that
+# reproduces the earlier behaviour, so those entries stay valid
+_ADDED_LATER = {("readings", "pi_a_wheel_spin"): True}
+
+
 def params_digest(p: Params) -> str:
     d = params_to_dict(p)
     d.pop("source", None)
     d.pop("cases", None)
+    for (section, key), old in _ADDED_LATER.items():
+        if d.get(section, {}).get(key) == old:
+            del d[section][key]
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 
