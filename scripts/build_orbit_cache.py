@@ -1,13 +1,17 @@
 #!/usr/bin/env python
 """Re-derive the orbit cache (hopleg_pin/data/orbit_cache.json) from scratch.
 
-    python scripts/build_orbit_cache.py [--cases B_held B A C] [--output FILE]
+    python scripts/build_orbit_cache.py [--cases A B C B_held B_spin C_spin] [--output FILE]
 
-``B_held`` is the held-wheel start (case B's gains, stance P_r = 400, D_r = 30, flight hold
-40 N m/rad), converged by Newton from a short simulation. ``B`` follows the default route
-(simulate to the stable orbit at P_Pi = 0.002, then continue P_Pi to the paper's 0.01); ``A``
-and ``C`` are continued from ``B`` in K_v. Progress goes to stderr; each converged entry is
-written at once, so an interrupted run keeps what it found.
+``A``, ``B``, ``C``: the paper's cases under the default reading, each found by
+``first_orbit`` (60 hops simulated at the case's parameters from the default touchdown
+state land on the orbit; Newton polishes it). ``B_spin`` and ``C_spin``: the same cases under
+the reading with the wheel's spin in Pi_A (``readings.pi_a_wheel_spin = true``), where
+simulation does not settle: ``B_spin`` by the P_Pi route (stable orbit at P_Pi = 0.002 from
+simulation, P_Pi continued to 0.01), ``C_spin`` continued in K_v from it. ``B_held``: the
+held-wheel start under that reading (case B's gains, stance P_r = 400, D_r = 30, flight hold
+40 N m/rad), converged by Newton from a short simulation. Progress goes to stderr; each
+converged entry is written at once, so an interrupted run keeps what it found.
 """
 
 from __future__ import annotations
@@ -20,29 +24,38 @@ from pathlib import Path
 import numpy as np
 
 from hopleg_pin import load_params
+from hopleg_pin.params import replace_path
 from hopleg_pin.studies.cache import cache_path, load_cache, params_digest, store
-from hopleg_pin.studies.homotopy import (HOLD_ROUTE, KV_ROUTE, homotopy_orbit, params_at,
-                                         start_guess)
+from hopleg_pin.studies.homotopy import (HOLD_ROUTE, KV_ROUTE, PPI_ROUTE, first_orbit,
+                                         homotopy_orbit, params_at, start_guess)
 from hopleg_pin.studies.orbit import find_orbit
+
+SPIN = "readings.pi_a_wheel_spin"
 
 
 def derive(name: str, entries: dict, say) -> dict | None:
     base = load_params()
     if name == "B_held":
-        p = params_at(base.case("B"), 0, 0.0, HOLD_ROUTE.stages)
+        p = replace_path(params_at(base.case("B"), 0, 0.0, HOLD_ROUTE.stages), SPIN, True)
         res = find_orbit(p, start_guess(p, HOLD_ROUTE.start_hops, False), analyse=False)
-        note = "held-wheel start: case B gains, stance Pr=400, Dr=30, flight hold 40 Nm/rad"
-    elif name == "B" or "B" not in entries:
+        note = ("held-wheel start, wheel spin in Pi_A: case B gains, stance Pr=400, Dr=30, "
+                "flight hold 40 Nm/rad")
+    elif name in ("A", "B", "C"):
         p = base.case(name)
-        h = homotopy_orbit(p, progress=say)
-        res = h.orbit
-        note = f"case {name}: default route (stable orbit at P_Pi=0.002, continued)"
+        res = first_orbit(p, progress=say).orbit
+        note = f"case {name}: simulated to the orbit at the case's parameters, Newton"
+    elif name == "B_spin" or (name == "C_spin" and "B_spin" not in entries):
+        p = replace_path(base.case(name[0]), SPIN, True)
+        res = homotopy_orbit(p, route=PPI_ROUTE, progress=say).orbit
+        note = (f"case {name[0]}, wheel spin in Pi_A: P_Pi route (stable orbit at "
+                f"P_Pi=0.002, continued)")
+    elif name == "C_spin":
+        p = replace_path(base.case("C"), SPIN, True)
+        res = homotopy_orbit(p, route=KV_ROUTE, progress=say,
+                             guess=np.array(entries["B_spin"]["touchdown_state"])).orbit
+        note = "case C, wheel spin in Pi_A: continued in K_v from B_spin"
     else:
-        p = base.case(name)
-        h = homotopy_orbit(p, route=KV_ROUTE, guess=np.array(entries["B"]["touchdown_state"]),
-                           progress=say)
-        res = h.orbit
-        note = f"case {name}: continued in K_v from case B"
+        raise SystemExit(f"--cases: unknown entry {name!r}; allowed: A B C B_held B_spin C_spin")
     if res is None or not res.converged:
         say(f"{name}: no orbit ({'none' if res is None else res.status})")
         return None
@@ -52,7 +65,7 @@ def derive(name: str, entries: dict, say) -> dict | None:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--cases", nargs="+", default=["B_held", "B", "A", "C"])
+    ap.add_argument("--cases", nargs="+", default=["A", "B", "C", "B_held", "B_spin", "C_spin"])
     ap.add_argument("--output", type=Path, default=cache_path())
     args = ap.parse_args()
     entries = load_cache(args.output) if args.output.exists() else {}

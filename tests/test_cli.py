@@ -11,9 +11,6 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-HELD = ["--case", "B", "--set", "control.Pr=400", "--set", "control.Dr=30",
-        "--set", "control.flight_wheel_hold=40"]
-
 
 def hopleg(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "hopleg_pin.cli", *args], capture_output=True,
@@ -79,8 +76,8 @@ def test_simulate_json_and_out_dir(tmp_path):
     assert not list(out.glob("*.part"))
 
 
-def test_orbit_json_keys_on_the_held_wheel_orbit(tmp_path):
-    r = hopleg("orbit", *HELD, "--json", "--out", str(tmp_path))
+def test_orbit_json_keys_on_case_A(tmp_path):
+    r = hopleg("orbit", "--case", "A", "--json", "--out", str(tmp_path))
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     for key in ("status", "converged", "stable", "multipliers", "spectral_radius", "period",
@@ -88,6 +85,7 @@ def test_orbit_json_keys_on_the_held_wheel_orbit(tmp_path):
                 "theta_r_range_deg", "min_ankle_height", "touchdown_state", "parameters"):
         assert key in d
     assert d["converged"] is True and len(d["touchdown_state"]) == 12
+    assert d["status"] == "converged" and d["parameters"]["control"]["Kv"] == 0.4
     assert len(d["multipliers"]) == 12
     assert d["spectral_radius"] == pytest.approx(max(
         (re * re + im * im) ** 0.5 for re, im in d["nontrivial_multipliers"]))

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from hopleg_pin import load_params
+from hopleg_pin.params import replace_path
 from hopleg_pin.analysis import match_multipliers, monodromy_from_run, saltation_matrix
 from hopleg_pin.body.leg import C_PIN, T_PIN
 from hopleg_pin.hybrid.engine import Guard, HybridRun, RunStatus, Transition, run_hybrid
@@ -17,7 +18,9 @@ from hopleg_pin.studies.orbit import OrbitProblem, find_orbit, state_of, unknown
 
 
 def _held_params(case="B"):
-    return params_at(load_params().case(case), 0, 0.0, HOLD_START)
+    # the held-wheel entry of the cache was converged with the wheel's spin in Pi_A
+    return replace_path(params_at(load_params().case(case), 0, 0.0, HOLD_START),
+                        "readings.pi_a_wheel_spin", True)
 
 
 @pytest.fixture(scope="module")
@@ -171,7 +174,9 @@ def test_failed_period_is_a_status_not_an_exception():
 @pytest.mark.parametrize("case", ["A", "B", "C"])
 def test_paper_cases_converge_and_monodromy_matches_fd(case):
     """The orbits of the paper's cases (cached guesses): converged, and the variational +
-    saltation monodromy agrees with finite differences of the hybrid flow to 1e-5."""
+    saltation monodromy agrees with finite differences of the hybrid flow to 1e-5; stable
+    under the default reading, hopping forward (A), in place (B) and backward (C) as in the
+    paper."""
     entry = load_cache().get(case)
     if entry is None:
         pytest.skip(f"no cached orbit for case {case}")
@@ -180,14 +185,6 @@ def test_paper_cases_converge_and_monodromy_matches_fd(case):
     assert res.converged and res.residual_norm < 1e-9
     assert res.fd_multiplier_max_abs_diff <= 1e-5
     assert not res.floquet.unmatched
-    # direction of locomotion follows K_v (forward for A, backward for C), as in the paper
-    if case == "A":
-        assert res.hop.mean_velocity > res_velocity("B")
-    if case == "C":
-        assert res.hop.mean_velocity < 0
-
-
-def res_velocity(case):
-    entry = load_cache()[case]
-    return find_orbit(load_params().case(case), np.array(entry["touchdown_state"]),
-                      analyse=True).hop.mean_velocity
+    assert res.stable, res.floquet.nontrivial
+    v = res.hop.mean_velocity
+    assert {"A": v > 0.5, "B": abs(v) < 0.1, "C": v < -0.5}[case], v

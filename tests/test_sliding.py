@@ -7,19 +7,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hopleg_pin import simulate
+from hopleg_pin import load_params, simulate
+from hopleg_pin.params import replace_path
 from hopleg_pin.body.leg import Leg
 from hopleg_pin.hybrid.leg_system import LegHybridSystem, is_stance
 
 
 @pytest.fixture(scope="module")
 def sticking_run():
-    # case A from the default touchdown: the first flight pumps E far above E0, and in the
-    # second stance the ankle sticks (before sliding was modelled this run ended there)
-    res = simulate(case="A", hops=2)
+    # case A from the default touchdown with the wheel's spin in Pi_A: the first flight
+    # pumps E far above E0, and in the second stance the ankle sticks (before sliding was
+    # modelled this run ended there)
+    p = replace_path(load_params().case("A"), "readings.pi_a_wheel_spin", True)
+    res = simulate(p, hops=2)
     stuck = [a for a in res.run.arcs if is_stance(a.mode) and 0 in a.mode[1:]]
-    if not stuck:
-        pytest.skip("no stuck arc in this run")
+    assert stuck, "this run is meant to stick"
     return res, stuck
 
 

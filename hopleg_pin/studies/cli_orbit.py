@@ -21,7 +21,7 @@ def add_parser(sub) -> None:
                     help="also compute the section map Jacobian by finite differences and "
                          "compare the multipliers")
     sp.add_argument("--from-scratch", action="store_true",
-                    help="ignore the cached guess: homotopy from a held wheel")
+                    help="ignore the cached guess: simulate to the orbit, else homotopy")
     sp.add_argument("--checkpoint", metavar="FILE",
                     help="homotopy checkpoint (default: ~/.cache/hopleg/homotopy-<digest>.json); "
                          "an interrupted homotopy resumes from it")
@@ -69,7 +69,7 @@ def cmd_orbit(args) -> int:
     from ..cli import CliError, _jsonable, _params, _write_atomic
     from ..params import params_to_dict
     from .cache import cached_guess
-    from .homotopy import homotopy_orbit
+    from .homotopy import first_orbit
     from .orbit import find_orbit
 
     p = _params(args)
@@ -91,10 +91,10 @@ def cmd_orbit(args) -> int:
             say(f"orbit: Newton from the cached guess: {res.status}; trying the homotopy")
             res = None
     if res is None:
-        say("orbit: homotopy from an easy start (this takes a few minutes)")
+        say("orbit: no cached guess; looking for the first orbit (simulation, then homotopy)")
         from .homotopy import default_checkpoint
         ck = Path(args.checkpoint) if args.checkpoint else default_checkpoint(p)
-        hres = homotopy_orbit(p, progress=say, checkpoint=ck)
+        hres = first_orbit(p, progress=say, checkpoint=ck)
         res = hres.orbit
         if hres.status != "converged":
             # hres.orbit, if any, is the last converged point of the path, at *other*

@@ -1,24 +1,30 @@
-"""Finding the first orbit: a homotopy from an easy start to the requested parameters.
+"""Finding the first orbit: from an easy start to the requested parameters.
 
-Simulating from a crude guess does not find the orbit at the paper's gains (MODEL_NOTES: the
-flight hip loop is unstable in early ascent). A *route* starts where the orbit is easy to
-find, converges it, and then moves the parameters to the requested ones in stages, each
-converged orbit the guess for the next (natural continuation with a secant predictor and
-step halving, every step checkpointed):
+A *route* starts where the orbit is easy to find, converges it, and then moves the
+parameters to the requested ones in stages, each converged orbit the guess for the next
+(natural continuation with a secant predictor and step halving, every step checkpointed).
+``first_orbit`` tries ``DEFAULT_ROUTES`` in order:
 
-- ``PPI_ROUTE`` (default): with a small foot-placement gain P_Pi = 0.002 and K_v = 0 the
-  hopping leg has a stable orbit (an attractor), reached by simulating a few hundred hops
-  from the default touchdown state and polished by Newton; then P_Pi goes to the target's,
-  then K_v.
+- ``SIM_ROUTE``: no stages. Under the default reading (Pi_A without the wheel's spin) the
+  orbits of cases A, B and C are attractors: 60 hops simulated from the default touchdown
+  state at the target parameters land on them and Newton polishes the last touchdown.
+- ``PPI_ROUTE``: with a small foot-placement gain P_Pi = 0.002 and K_v = 0 the hopping leg
+  has a stable orbit also under the reading with the wheel's spin in Pi_A (reached by
+  simulating a few hundred hops); then P_Pi goes to the target's, then K_v. Under that
+  reading simulating at the paper's gains does not settle (MODEL_NOTES: the flight hip loop
+  is unstable in early ascent).
 - ``HOLD_ROUTE``: the wheel held stiffly (stance P_r = 400, D_r = 30, a flight hold of
   40 N m/rad — a departure from the paper used only as a start); Newton converges from a
-  short simulation; then the holds are relaxed. Under the default reading this branch folds
-  back near P_r ~ 270 (found by pseudo-arclength), so it does not reach the paper's gains.
+  short simulation; then the holds are relaxed. With the wheel's spin in Pi_A this branch
+  folds back near P_r ~ 270 (found by pseudo-arclength), so it does not reach the paper's
+  gains.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +39,7 @@ from ..params import Params, replace_path
 from .cache import params_digest
 from .orbit import SCALE, OrbitProblem, OrbitResult, find_orbit, unknowns_of
 
-__all__ = ["Route", "PPI_ROUTE", "HOLD_ROUTE", "KV_ROUTE", "start_guess", "HOLD_START", "HomotopyStep",
+__all__ = ["Route", "SIM_ROUTE", "PPI_ROUTE", "DEFAULT_ROUTES", "first_orbit", "HOLD_ROUTE", "KV_ROUTE", "start_guess", "HOLD_START", "HomotopyStep",
            "HomotopyResult", "homotopy_orbit", "params_at", "default_checkpoint"]
 
 
@@ -49,6 +55,9 @@ class Route:
     start_must_settle: bool = True  # all start hops must complete (the start is an attractor)
 
 
+#: the default reading's orbits at the paper's gains are attractors: simulate at the
+#: target parameters themselves, then Newton (no stages)
+SIM_ROUTE = Route("simulate", (), 60)
 PPI_ROUTE = Route("ppi", ((("control.P_Pi", 0.002),), (("control.Kv", 0.0),)), 450)
 HOLD_ROUTE = Route("hold", ((("control.Pr", 400.0), ("control.Dr", 30.0)),
                             (("control.flight_wheel_hold", 40.0),)), 12,
@@ -125,6 +134,10 @@ def _save_checkpoint(path: Path | None, target: Params, route: Route, stage: int
     tmp.replace(path)
 
 
+#: tried in this order by ``first_orbit`` (and ``hopleg orbit`` without a cached guess)
+DEFAULT_ROUTES = (SIM_ROUTE, PPI_ROUTE)
+
+
 def start_guess(p: Params, hops: int, must_settle: bool = True) -> np.ndarray:
     """The last touchdown state of ``hops`` hops simulated from the default touchdown
     (``must_settle``: all of them must complete, else a good-enough last hop will do)."""
@@ -136,7 +149,30 @@ def start_guess(p: Params, hops: int, must_settle: bool = True) -> np.ndarray:
                            f"an attractor here")
     x = np.array(res.hops[-1].touchdown_state)
     x[0] = 0.0
+    if p.readings.stance_wheel_angle == "absolute":
+        # a start that swung the leg over has th1 wound by 2 pi; with the absolute wheel
+        # angle no law depends on th1 but through sin/cos, so report the same configuration
+        x[2] = math.remainder(x[2], 2 * math.pi)
     return x
+
+
+def first_orbit(target: Params, *, routes: Sequence[Route] = DEFAULT_ROUTES,
+                checkpoint: Path | None = None,
+                progress: Callable[[str], None] | None = None) -> HomotopyResult:
+    """The first route of ``routes`` that converges at ``target`` (its result), else the
+    last route's failure, its message listing why each route failed."""
+    say = progress or (lambda msg: None)
+    failures = []
+    res = None
+    for route in routes:
+        say(f"orbit: route {route.name!r}")
+        res = homotopy_orbit(target, route=route, checkpoint=checkpoint, progress=say)
+        if res.status == "converged":
+            return res
+        failures.append(f"route {route.name!r}: {res.status}"
+                        + (f" ({res.message})" if res.message else ""))
+        say(failures[-1])
+    return dataclasses.replace(res, message="; ".join(failures))
 
 
 def homotopy_orbit(target: Params, *, route: Route = PPI_ROUTE,

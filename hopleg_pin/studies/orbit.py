@@ -135,8 +135,14 @@ class OrbitProblem:
         _, DP, _ = self.cached_monodromy(u)
         return DP - np.eye(len(u))
 
-    def fd_section_jacobian(self, u: np.ndarray, eps: float = 1e-6) -> np.ndarray:
-        """Central finite differences of the whole hybrid section map (independent check)."""
+    def fd_section_jacobian(self, u: np.ndarray, eps: float = 1e-5) -> np.ndarray:
+        """Central finite differences of the whole hybrid section map (independent check).
+
+        ``eps`` is relative to max(|u|, SCALE). The integration's own error (rtol 1e-10)
+        makes steps of 1e-6 noisy (~1e-5 in the multipliers of cases A and B), steps of
+        3e-5 carry O(eps^2) truncation of ~2e-5 on orbits with large multipliers; 1e-5
+        keeps both below ~3e-6 on every cached orbit (scripts/bench_orbit.py prints it).
+        """
         def f(v):
             return self.plain_residual(v) + v
         return central_differences(f, u, eps * np.maximum(np.abs(u), SCALE))
