@@ -4,9 +4,10 @@
 Wall time, median of --repeat runs, of: one period simulation; the monodromy by variational
 equations + saltation; the section-map Jacobian by central finite differences (with the
 agreement of the two sets of multipliers); the orbit solve from its cached guess with Floquet
-multipliers; and (--homotopy) the whole homotopy from scratch, once.
+multipliers; and (--homotopy) the first orbit from scratch without the cache, once
+(``first_orbit``: for A, B, C under the default reading 60 simulated hops and Newton).
 
-    python scripts/bench_orbit.py [--case B_held] [--repeat 5] [--homotopy]
+    python scripts/bench_orbit.py [--case A] [--repeat 5] [--homotopy]
 """
 
 from __future__ import annotations
@@ -20,7 +21,8 @@ import numpy as np
 from hopleg_pin import load_params
 from hopleg_pin.analysis import match_multipliers
 from hopleg_pin.studies.cache import load_cache
-from hopleg_pin.studies.homotopy import HOLD_START, homotopy_orbit, params_at
+from hopleg_pin.params import replace_path
+from hopleg_pin.studies.homotopy import HOLD_START, first_orbit, params_at
 from hopleg_pin.studies.orbit import OrbitProblem, find_orbit, unknowns_of
 
 
@@ -45,7 +47,15 @@ def main() -> int:
     if case not in cache:
         raise SystemExit(f"bench_orbit: no cache entry {case!r}; have {sorted(cache)}")
     base = load_params()
-    p = params_at(base.case("B"), 0, 0.0, HOLD_START) if case == "B_held" else base.case(case)
+    if case == "B_held":
+        p = replace_path(params_at(base.case("B"), 0, 0.0, HOLD_START),
+                         "readings.pi_a_wheel_spin", True)
+    elif case.endswith("_spin"):
+        p = replace_path(base.case(case[0]), "readings.pi_a_wheel_spin", True)
+    elif case in ("A", "B", "C"):
+        p = base.case(case)
+    else:
+        raise SystemExit(f"bench_orbit: --case {case!r}: allowed A, B, C, B_held, B_spin, C_spin")
     x0 = np.array(cache[case]["touchdown_state"])
     u = unknowns_of(x0)
     prob = OrbitProblem(p)
@@ -71,8 +81,9 @@ def main() -> int:
           f"{res.spectral_radius if res.spectral_radius is not None else float('nan'):.4f})")
     if args.homotopy:
         t = time.perf_counter()
-        h = homotopy_orbit(p if case != "B_held" else base.case("B"))
-        print(f"{'homotopy from scratch':42s} {time.perf_counter() - t:8.1f} s   ({h.status})")
+        h = first_orbit(p)
+        print(f"{'first orbit from scratch (first_orbit)':42s} {time.perf_counter() - t:8.1f} s"
+              f"   ({h.status})")
     return 0
 
 

@@ -5,8 +5,8 @@
                                      [--cases A B C] [--only NAME ...]
 
 For every reading and case: the first orbit (``first_orbit`` with the given routes; by
-default only the simulation route, since the P_Pi route takes minutes per case), its
-stability, the finite-difference check and the indicators. Results are written to the JSON
+default only the simulation route, since the P_Pi route takes minutes per case; a case the
+routes miss is continued in K_v from the same reading's case B), its stability, the finite-difference check and the indicators. Results are written to the JSON
 file after every orbit (``.part`` then renamed); a second run skips what is there, so an
 interrupted run resumes. The Markdown table goes to stdout, progress to stderr.
 """
@@ -14,6 +14,7 @@ interrupted run resumes. The Markdown table goes to stdout, progress to stderr.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -25,7 +26,8 @@ import numpy as np
 from hopleg_pin import load_params
 from hopleg_pin.params import replace_path
 from hopleg_pin.studies.cache import load_cache, params_digest
-from hopleg_pin.studies.homotopy import PPI_ROUTE, SIM_ROUTE, first_orbit
+from hopleg_pin.studies.homotopy import (KV_ROUTE, PPI_ROUTE, SIM_ROUTE, first_orbit,
+                                         homotopy_orbit)
 from hopleg_pin.studies.orbit import find_orbit
 
 #: name -> the one switch it makes from the default readings
@@ -39,6 +41,9 @@ READINGS = {
     "liftoff = any_zero": {"readings.liftoff": "any_zero"},
     "energy_law = extension_only": {"readings.energy_law": "extension_only"},
     "stance_wheel_angle = hip": {"readings.stance_wheel_angle": "hip"},
+    # the two switches that each move case A toward the paper's t_F/t_per and z_B, together
+    "extension_only + hip": {"readings.energy_law": "extension_only",
+                             "readings.stance_wheel_angle": "hip"},
 }
 ROUTES = {"simulate": SIM_ROUTE, "ppi": PPI_ROUTE}
 
@@ -50,7 +55,7 @@ def params_for(reading: str, case: str):
     return p
 
 
-def one(reading: str, case: str, routes, say) -> dict:
+def one(reading: str, case: str, routes, say, b_orbit=None) -> dict:
     p = params_for(reading, case)
     t0 = time.perf_counter()
     # a cached orbit for exactly these parameters (e.g. B_spin) is a valid start
@@ -61,8 +66,15 @@ def one(reading: str, case: str, routes, say) -> dict:
         status = res.status
     else:
         h = first_orbit(p, routes=routes, progress=say)
-        res = h.orbit
         how = "+".join(r.name for r in routes)
+        if h.status != "converged" and b_orbit is not None:
+            # the same reading's case B orbit, continued in K_v to this case
+            kv = homotopy_orbit(p, route=KV_ROUTE, guess=np.array(b_orbit), progress=say)
+            if kv.status == "converged":
+                h, how = kv, "K_v from B"
+            else:
+                h = dataclasses.replace(h, message=f"{h.message}; K_v from B: {kv.status}")
+        res = h.orbit
         status = h.status if h.status != "converged" else res.status
         if h.status == "converged":
             res = find_orbit(p, res.touchdown_state, check_fd=True)
@@ -107,6 +119,13 @@ def table(results: dict, cases) -> str:
     return "\n".join(lines)
 
 
+def _retry_from_b(results: dict, reading: str, case: str) -> bool:
+    """A failed A or C not yet tried from its reading's converged B."""
+    r, b = results[f"{reading}/{case}"], results.get(f"{reading}/B", {})
+    return (case != "B" and not r["converged"] and bool(b.get("converged"))
+            and "K_v from B" not in r.get("message", ""))
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, default=Path("docs/readings.json"))
@@ -122,11 +141,15 @@ def main() -> int:
     def say(msg):
         print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", file=sys.stderr, flush=True)
 
-    todo = [(r, c) for r in (args.only or READINGS) for c in args.cases
-            if f"{r}/{c}" not in results]
+    # B first: a case the routes miss is then continued in K_v from its reading's B
+    order = sorted(args.cases, key=lambda c: c != "B")
+    todo = [(r, c) for r in (args.only or READINGS) for c in order
+            if f"{r}/{c}" not in results or _retry_from_b(results, r, c)]
     for k, (reading, case) in enumerate(todo, 1):
         say(f"({k}/{len(todo)}) {reading}, case {case}")
-        results[f"{reading}/{case}"] = one(reading, case, routes, lambda m: None)
+        b = results.get(f"{reading}/B", {})
+        results[f"{reading}/{case}"] = one(reading, case, routes, lambda m: None,
+                                           b.get("touchdown_state") if case != "B" else None)
         r = results[f"{reading}/{case}"]
         say(f"  -> {r['status']}" + (f", spectral radius {r['spectral_radius']:.3f}, "
                                      f"v {r['v']:+.2f}" if r["converged"] else ""))

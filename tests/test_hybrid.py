@@ -403,3 +403,41 @@ def test_bad_start_shape_and_height(leg):
     x0[1] = 0.1
     with pytest.raises(ValueError, match="zA"):
         simulate(x0=x0, hops=1)
+
+
+def test_variational_run_samples_match_the_plain_run():
+    """Variational runs interpolate event-free steps by cubic Hermite (cheaper than DOP853's
+    dense output of the n + n^2 system); their samples must match the plain run's, whose
+    steps differ, to the integration tolerance's order."""
+    from hopleg_pin.studies.cache import load_cache
+    from hopleg_pin.studies.orbit import OrbitProblem
+    p = load_params().case("A")
+    prob = OrbitProblem(p)
+    x0 = np.array(load_cache()["A"]["touchdown_state"])
+    plain, var = prob.period(x0), prob.period(x0, variational=True)
+    assert [e.name for e in plain.events] == [e.name for e in var.events]
+    for a, b in zip(plain.arcs, var.arcs):
+        ts = np.linspace(a.t_start, min(a.t_end, b.t_end), 97)[1:-1]
+        np.testing.assert_allclose(b.sample(ts, 12), a.sample(ts, 12), rtol=0, atol=2e-7)
+
+
+def test_state_dense_output_equals_scipys_on_the_state_part():
+    """The state-only DOP853 interpolant is scipy's dense output restricted to the state."""
+    from scipy.integrate import DOP853
+
+    from hopleg_pin.hybrid.engine import _state_dense_output
+
+    def rhs(x):
+        return np.array([x[1], -math.sin(x[0])])
+
+    def full(t, y):
+        A = np.array([[0.0, 1.0], [-math.cos(y[0]), 0.0]])
+        return np.concatenate([rhs(y[:2]), (A @ y[2:].reshape(2, 2)).ravel()])
+
+    solver = DOP853(full, 0.0, np.array([1.0, 0.0, 1.0, 0.0, 0.0, 1.0]), 5.0, rtol=1e-10,
+                    atol=1e-10)
+    for _ in range(4):
+        solver.step()
+        mine, theirs = _state_dense_output(solver, rhs, 2), solver.dense_output()
+        for t in np.linspace(solver.t_old, solver.t, 7):
+            np.testing.assert_allclose(mine(t), theirs(t)[:2], rtol=0, atol=1e-14)

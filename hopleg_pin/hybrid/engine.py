@@ -191,6 +191,37 @@ def central_differences(fn: Callable[[Vector], np.ndarray | float], x: Vector,
     return np.column_stack(cols)
 
 
+def _state_dense_output(solver: DOP853, rhs: Callable, n: int):
+    """DOP853's dense output of the last step restricted to the first n components.
+
+    In a variational run the state ODE does not depend on Phi, so the three extra stages of
+    DOP853's interpolant can be evaluated with the n-dimensional right-hand side instead of
+    the (n + n^2)-dimensional one: the same interpolant of the state, at a fraction of the
+    cost. Event steps still take the solver's full dense output (the event's Phi needs it).
+    Mirrors scipy's ``DOP853._dense_output_impl`` (checked against it in the tests); falls
+    back to it if scipy's internals change.
+    """
+    try:
+        from scipy.integrate._ivp import dop853_coefficients as dc
+        from scipy.integrate._ivp.rk import Dop853DenseOutput
+        K = np.empty((solver.K_extended.shape[0], n))
+        K[:solver.n_stages + 1] = solver.K[:, :n]
+        h, y_old, t_old = solver.h_previous, solver.y_old[:n], solver.t_old
+        for st, (a, c) in enumerate(zip(solver.A_EXTRA, solver.C_EXTRA),
+                                    start=solver.n_stages + 1):
+            K[st] = rhs(y_old + np.dot(K[:st].T, a[:st]) * h)
+        F = np.empty((dc.INTERPOLATOR_POWER, n))
+        f_old = K[0]
+        dy = solver.y[:n] - y_old
+        F[0] = dy
+        F[1] = h * f_old - dy
+        F[2] = 2 * dy - h * (solver.f[:n] + f_old)
+        F[3:] = h * np.dot(solver.D, K)
+        return Dop853DenseOutput(t_old, solver.t, y_old.copy(), F)
+    except (AttributeError, ImportError):
+        return solver.dense_output()
+
+
 def _start_only(t0: float, y0: np.ndarray):
     return [t0], [y0], []
 
@@ -242,7 +273,7 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
         t_new, y_new = solver.t, solver.y
         if not np.all(np.isfinite(y_new)):
             return ts, xs, interps, None, RunStatus.NON_FINITE, f"state not finite at t={t_new}"
-        dense = solver.dense_output()
+        dense = None if variational else solver.dense_output()
         # earliest crossing among armed guards in this step
         hit, hit_t = None, math.inf
         h_new = [g(y_new[:n]) for g in guards]
@@ -260,6 +291,8 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
                     h_prev[i] = h_new[i]
                 continue
             if g.crossed(h_prev[i], h_new[i]):
+                if dense is None:
+                    dense = solver.dense_output()
                 try:
                     tc = brentq(lambda s: g(dense(s)[:n]), ts[-1], t_new, xtol=1e-15,
                                 rtol=1e-15, maxiter=200)
@@ -277,6 +310,8 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
         h_prev = h_new
         ts.append(t_new)
         xs.append(y_new.copy())
+        if dense is None:
+            dense = _state_dense_output(solver, mode.rhs, n)
         interps.append(dense)
         if solver.status == "finished":
             if t_new >= t_stop:
