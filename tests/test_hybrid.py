@@ -441,3 +441,22 @@ def test_state_dense_output_equals_scipys_on_the_state_part():
         mine, theirs = _state_dense_output(solver, rhs, 2), solver.dense_output()
         for t in np.linspace(solver.t_old, solver.t, 7):
             np.testing.assert_allclose(mine(t), theirs(t)[:2], rtol=0, atol=1e-14)
+
+
+def test_stance_force_ratio_is_taken_where_the_ground_pushes_firmly():
+    """On B's orbit F_z falls to 0 at lift-off while F_x stays ~270 N, so |F_x/F_z| over all
+    pushing samples grows without bound toward lift-off (4x the firm value at the last 1 ms
+    sample here, 1e14 at the lift-off sample itself); the indicator takes the samples with
+    F_z >= 5 % of the peak."""
+    from hopleg_pin import simulate
+    from hopleg_pin.studies.cache import load_cache
+    p = load_params().case("B")
+    res = simulate(p, hops=1, x0=np.array(load_cache()["B"]["touchdown_state"]))
+    hop, tr = res.hops[0], res.trajectory
+    st = (tr.phase == "stance") & (tr.t < hop.t_touchdown + hop.stance_time)
+    Fx, Fz = tr.contact_force[st, 0], tr.contact_force[st, 1]
+    firm = Fz >= 0.05 * Fz.max()
+    assert hop.stance_force_ratio_max == pytest.approx(np.max(np.abs(Fx[firm] / Fz[firm])))
+    assert 0.0 < hop.stance_force_ratio_max < 10.0
+    push = Fz > 0
+    assert np.max(np.abs(Fx[push] / Fz[push])) > 2 * hop.stance_force_ratio_max

@@ -26,9 +26,7 @@ def _held_params(case="B"):
 @pytest.fixture(scope="module")
 def held_orbit():
     """The held-wheel orbit of case B's gains (the homotopy start), from its cached guess."""
-    entry = load_cache().get("B_held")
-    if entry is None:
-        pytest.skip("no cached held-wheel orbit (run scripts/build_orbit_cache.py)")
+    entry = load_cache()["B_held"]
     p = _held_params()
     res = find_orbit(p, np.array(entry["touchdown_state"]), check_fd=True)
     assert res.converged, res.status
@@ -67,7 +65,18 @@ def test_full_and_section_multipliers_agree(held_orbit):
 def test_dropping_the_sgn_switch_saltation_is_detected(held_orbit):
     """With the saltation matrices of the sgn switches replaced by the identity, the
     monodromy no longer matches the finite-difference one: the check has teeth."""
-    p, res = held_orbit
+    _assert_dropping_switches_is_detected(*held_orbit)
+
+
+def test_dropping_the_sgn_switch_saltation_is_detected_on_case_A():
+    entry = load_cache()["A"]
+    p = load_params().case("A")
+    res = find_orbit(p, np.array(entry["touchdown_state"]), check_fd=True)
+    assert res.converged and res.fd_multiplier_max_abs_diff <= 1e-5
+    _assert_dropping_switches_is_detected(p, res)
+
+
+def _assert_dropping_switches_is_detected(p, res):
     prob = OrbitProblem(p)
     u = unknowns_of(res.touchdown_state)
     x0 = state_of(u)
@@ -177,9 +186,7 @@ def test_paper_cases_converge_and_monodromy_matches_fd(case):
     saltation monodromy agrees with finite differences of the hybrid flow to 1e-5; stable
     under the default reading, hopping forward (A), in place (B) and backward (C) as in the
     paper."""
-    entry = load_cache().get(case)
-    if entry is None:
-        pytest.skip(f"no cached orbit for case {case}")
+    entry = load_cache()[case]
     p = load_params().case(case)
     res = find_orbit(p, np.array(entry["touchdown_state"]), check_fd=True)
     assert res.converged and res.residual_norm < 1e-9

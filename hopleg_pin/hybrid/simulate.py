@@ -62,7 +62,7 @@ class Hop:
     toe_ahead_of_com: float        # m, x_A - x_G at touchdown
     friction_needed: float         # (15) at touchdown
     impulse_ratio: float           # |P_x / P_z| of the impact impulse
-    stance_force_ratio_max: float  # max |F_x / F_z| while F_z > 0 in stance
+    stance_force_ratio_max: float  # max |F_x / F_z| while F_z >= 5 % of its stance peak
     peak_vertical_force: float     # N
     pull_duration: float           # s the ground pulls at the start of stance (F_z < 0)
     min_vertical_force: float      # N (negative: pulling)
@@ -222,6 +222,7 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
         Fz = traj.contact_force[st, 1]
         Fx = traj.contact_force[st, 0]
         push = Fz > 0
+        firm = Fz >= 0.05 * Fz.max() if push.any() else push
         tst = traj.t[st]
         pulling = np.nonzero(~push)[0]
         first_push = np.argmax(push) if push.any() else len(push)
@@ -243,7 +244,8 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
             min_ankle_height=float(zB.min()),
             toe_ahead_of_com=float(q[0] - leg.com(q)[0]),
             friction_needed=friction_needed(H), impulse_ratio=abs(P[0] / P[1]),
-            stance_force_ratio_max=float(np.max(np.abs(Fx[push] / Fz[push]))) if push.any()
+            # F_x / F_z diverges where F_z -> 0 at lift-off (F_x need not vanish with it)
+            stance_force_ratio_max=float(np.max(np.abs(Fx[firm] / Fz[firm]))) if push.any()
             else math.nan,
             peak_vertical_force=float(Fz.max()) if Fz.size else math.nan,
             pull_duration=float(tst[first_push] - tst[0]) if first_push and pulling.size else 0.0,
