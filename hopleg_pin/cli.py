@@ -11,13 +11,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import CliError
 from .params import ParameterError, Params, load_params, parse_value, params_to_dict, replace_path
 
 __all__ = ["main"]
 
 
-class CliError(Exception):
-    """A user error: printed as one line, exit status 2."""
 
 
 def _params(args) -> Params:
@@ -187,6 +186,11 @@ def _extensions():
     try:
         from .studies.cli_orbit import add_parser as orbit
         regs.append(orbit)
+    except ImportError:
+        pass
+    try:
+        from .studies.cli_sweep import add_parser as sweep
+        regs.append(sweep)
     except ImportError:
         pass
     try:

@@ -90,3 +90,12 @@ def test_orbit_json_keys_on_case_A(tmp_path):
     assert d["spectral_radius"] == pytest.approx(max(
         (re * re + im * im) ** 0.5 for re, im in d["nontrivial_multipliers"]))
     assert (tmp_path / "orbit.json").exists() and (tmp_path / "orbit_trajectory.csv").exists()
+
+
+def test_orbit_out_that_is_a_file_is_a_one_line_error(tmp_path):
+    """Sub-commands raise the CliError that main() catches also under python -m."""
+    f = tmp_path / "taken"
+    f.write_text("x")
+    r = hopleg("orbit", "--case", "A", "--out", str(f))
+    assert r.returncode == 2
+    assert "exists and is not a directory" in r.stderr and "Traceback" not in r.stderr

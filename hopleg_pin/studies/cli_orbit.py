@@ -66,7 +66,8 @@ def orbit_summary(res, params) -> dict:
 
 
 def cmd_orbit(args) -> int:
-    from ..cli import CliError, _jsonable, _params, _write_atomic
+    from ..cli import _jsonable, _params, _write_atomic
+    from ..errors import CliError
     from ..params import params_to_dict
     from .cache import cached_guess
     from .homotopy import first_orbit

@@ -1,0 +1,244 @@
+"""One-parameter studies of the orbit: continue it over a grid, with stability at each point.
+
+``sweep(params, "control.Kv", lo, hi, step, guess)`` converges the orbit at the parameter's
+own value, then walks the grid up to ``hi`` and down to ``lo`` by natural continuation (a
+secant predictor from the last two points; a failed grid step is bisected up to
+``max_halvings`` times, the converged intermediate points kept). Every converged point gets its
+Floquet multipliers and indicators (one variational period). A direction ends where Newton
+finds no orbit; the result says where and why. The paper's Figure 7 (v against K_v), the
+columns of its Figure 8 and its Figure 9 (indicators against E0) are such sweeps.
+
+Points are appended to a :class:`PointStore` as they are found (one CSV row each, flushed),
+so an interrupted sweep resumes from the last point of each direction.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..params import Params, params_to_dict, replace_path
+from .cache import params_digest
+from .continuation import get_path
+from .orbit import OrbitResult, find_orbit
+
+__all__ = ["SweepPoint", "SweepResult", "PointStore", "sweep", "crossings", "INDICATORS"]
+
+#: indicator columns of a sweep point (name -> unit), from the orbit's hop record
+INDICATORS = {
+    "mean_velocity": "m/s", "period": "s", "flight_fraction": "1", "apex_height": "m",
+    "apex_com_height": "m", "cmske": "J", "cmske_ratio": "1", "effective_mass": "kg",
+    "theta_r_range_deg": "deg", "min_ankle_height": "m", "toe_ahead_of_com": "m",
+    "peak_vertical_force": "N", "friction_needed": "1", "energy_before_impact": "J",
+}
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """A converged orbit of the sweep at ``value`` of the swept parameter (SI units)."""
+
+    value: float
+    direction: int                      # +1 walking up, -1 walking down, 0 the start
+    stable: bool
+    spectral_radius: float
+    indicators: dict
+    touchdown_state: tuple              # pre-impact [q, v], paper coordinates
+
+    def row(self) -> dict:
+        r = dict(value=self.value, direction=self.direction, stable=int(self.stable),
+                 spectral_radius=self.spectral_radius, **self.indicators)
+        r.update({f"x{i}": v for i, v in enumerate(self.touchdown_state)})
+        return r
+
+    @classmethod
+    def from_row(cls, r: dict) -> "SweepPoint":
+        return cls(float(r["value"]), int(r["direction"]), bool(int(r["stable"])),
+                   float(r["spectral_radius"]), {k: float(r[k]) for k in INDICATORS},
+                   tuple(float(r[f"x{i}"]) for i in range(12)))
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """All converged points (sorted by value) and how each direction ended."""
+
+    path: str
+    start_value: float
+    points: tuple[SweepPoint, ...]
+    ends: dict                          # {"up": message, "down": message}
+    stability_boundaries: tuple[float, ...] = ()   # values where the radius crosses 1
+    zero_velocity: tuple[float, ...] = ()          # values where the mean velocity is 0
+    feasibility_boundaries: tuple[float, ...] = ()  # values where min z_B crosses 0
+    status: str = "completed"           # or "start failed: ..."
+
+    def summary(self) -> dict:
+        stable = [p.value for p in self.points if p.stable]
+        return dict(path=self.path, start_value=self.start_value, status=self.status,
+                    points=len(self.points), ends=self.ends,
+                    value_range=[self.points[0].value, self.points[-1].value]
+                    if self.points else None,
+                    stable_range=[min(stable), max(stable)] if stable else None,
+                    stability_boundaries=list(self.stability_boundaries),
+                    zero_velocity=list(self.zero_velocity),
+                    feasibility_boundaries=list(self.feasibility_boundaries))
+
+
+def crossings(values, f) -> tuple[float, ...]:
+    """Linear interpolation of the zeros of f between consecutive sorted values."""
+    out = []
+    for (a, fa), (b, fb) in zip(zip(values, f), zip(values[1:], f[1:])):
+        if fa == 0.0:
+            out.append(float(a))
+        elif fa * fb < 0.0:
+            out.append(float(a + (b - a) * fa / (fa - fb)))
+    return tuple(out)
+
+
+class PointStore:
+    """A sweep's points in ``DIR/points.csv`` (appended and flushed one by one) and its
+    definition in ``DIR/sweep.json``; reopening the same sweep resumes it, another sweep in
+    the same directory is refused."""
+
+    def __init__(self, directory: Path, params: Params, path: str, lo: float, hi: float,
+                 step: float):
+        self.dir = Path(directory)
+        self.meta = dict(params_digest=params_digest(params), path=path, lo=lo, hi=hi,
+                         step=step)
+        self.csv = self.dir / "points.csv"
+        self.meta_file = self.dir / "sweep.json"
+        self._fields = list(SweepPoint(0.0, 0, False, 0.0, {k: 0.0 for k in INDICATORS},
+                                       (0.0,) * 12).row())
+
+    def open(self) -> list[SweepPoint]:
+        """Create the directory or check that it holds this sweep; the points so far."""
+        self.dir.mkdir(parents=True, exist_ok=True)
+        if self.meta_file.exists():
+            old = json.loads(self.meta_file.read_text())
+            if {k: old.get(k) for k in self.meta} != self.meta:
+                raise ValueError(f"--out: {str(self.dir)!r} holds another sweep "
+                                 f"({old.get('path')} over [{old.get('lo')}, {old.get('hi')}] "
+                                 f"step {old.get('step')}, parameters {old.get('params_digest')})"
+                                 f"; allowed: a new directory or the same sweep to resume it")
+        else:
+            tmp = self.meta_file.with_name(self.meta_file.name + ".part")
+            tmp.write_text(json.dumps(self.meta, indent=2) + "\n")
+            tmp.replace(self.meta_file)
+        if not self.csv.exists():
+            with self.csv.open("w", newline="") as fh:
+                csv.DictWriter(fh, self._fields).writeheader()
+            return []
+        points = []
+        with self.csv.open(newline="") as fh:
+            for r in csv.DictReader(fh):
+                try:
+                    points.append(SweepPoint.from_row(r))
+                except (KeyError, TypeError, ValueError):
+                    break  # a row cut short by a kill: the sweep recomputes it
+        return points
+
+    def add(self, p: SweepPoint) -> None:
+        with self.csv.open("a", newline="") as fh:
+            csv.DictWriter(fh, self._fields).writerow(p.row())
+            fh.flush()
+
+    def write_result(self, result: SweepResult, params: Params) -> Path:
+        out = self.dir / "result.json"
+        tmp = out.with_name(out.name + ".part")
+        tmp.write_text(json.dumps(dict(result.summary(), parameters=params_to_dict(params)),
+                                  indent=2) + "\n")
+        tmp.replace(out)
+        return out
+
+
+def _point(res: OrbitResult, value: float, direction: int) -> SweepPoint:
+    h = res.hop
+    ind = dict(mean_velocity=h.mean_velocity, period=h.period,
+               flight_fraction=h.flight_fraction, apex_height=h.apex_height,
+               apex_com_height=h.apex_com_height, cmske=h.cmske, cmske_ratio=h.cmske_ratio,
+               effective_mass=h.effective_mass,
+               theta_r_range_deg=math.degrees(h.theta_r_max - h.theta_r_min),
+               min_ankle_height=h.min_ankle_height, toe_ahead_of_com=h.toe_ahead_of_com,
+               peak_vertical_force=h.peak_vertical_force, friction_needed=h.friction_needed,
+               energy_before_impact=h.energy_before_impact)
+    return SweepPoint(float(value), direction, bool(res.stable), float(res.spectral_radius),
+                      {k: float(v) for k, v in ind.items()},
+                      tuple(float(x) for x in res.touchdown_state))
+
+
+def sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *,
+          store: PointStore | None = None, max_halvings: int = 3,
+          progress: Callable[[str], None] | None = None) -> SweepResult:
+    """Continue the orbit of ``params`` (``guess``: a touchdown state near it) over the grid
+    ``value0 + k step`` within [lo, hi] of the parameter ``path`` (dotted, SI units)."""
+    say = progress or (lambda m: None)
+    v0 = get_path(params, path)
+    if not (step > 0 and math.isfinite(step)):
+        raise ValueError(f"step: {step!r} is not a positive number; allowed: step > 0")
+    if not (lo <= v0 <= hi):
+        raise ValueError(f"{path}: the start value {v0:g} is outside [{lo:g}, {hi:g}]; "
+                         f"allowed: lo <= start <= hi")
+    done = store.open() if store is not None else []
+
+    def record(p: SweepPoint) -> None:
+        done.append(p)
+        if store is not None:
+            store.add(p)
+
+    def solve(value: float, g) -> OrbitResult:
+        return find_orbit(replace_path(params, path, value), g)
+
+    start = [p for p in done if p.direction == 0]
+    if not start:
+        res = solve(v0, guess)
+        if not res.converged:
+            return SweepResult(path, v0, (), {}, status=f"start failed: {res.status}")
+        record(_point(res, v0, 0))
+        say(f"{path} = {v0:g}: radius {res.spectral_radius:.4f}, v {res.hop.mean_velocity:+.3f}")
+    ends = {}
+    for direction, name, bound in ((+1, "up", hi), (-1, "down", lo)):
+        mine = sorted((p for p in done if p.direction in (0, direction)),
+                      key=lambda p: direction * p.value)
+        n_max = int(math.floor(abs(bound - v0) / step + 1e-9))
+        grid = [round(v0 + direction * k * step, 12) for k in range(1, n_max + 1)]
+        grid = [g for g in grid if direction * (g - mine[-1].value) > 1e-12 * max(1, abs(g))]
+        ends[name] = f"reached {bound:g}"
+        for target in grid:
+            ok, level = False, 0
+            while not ok:
+                last = mine[-1]
+                value = target if level == 0 else last.value + (target - last.value) / 2 ** level
+                g = np.array(last.touchdown_state)
+                if len(mine) >= 2 and mine[-1].value != mine[-2].value:
+                    a, b = mine[-2], mine[-1]
+                    g = g + (np.array(b.touchdown_state) - np.array(a.touchdown_state)) * \
+                        (value - b.value) / (b.value - a.value)
+                res = solve(value, g)
+                if res.converged:
+                    pt = _point(res, value, direction)
+                    record(pt)
+                    mine.append(pt)
+                    say(f"{path} = {value:g}: radius {pt.spectral_radius:.4f}"
+                        f"{'' if pt.stable else ' (unstable)'}, "
+                        f"v {pt.indicators['mean_velocity']:+.3f}")
+                    ok, level = level == 0, max(level - 1, 0)
+                elif level < max_halvings:
+                    level += 1
+                else:
+                    ends[name] = (f"no orbit at {value:g} from {last.value:g} "
+                                  f"(Newton: {res.status})")
+                    say(f"{path}: {name}: {ends[name]}")
+                    break
+            if not ok:
+                break
+    pts = tuple(sorted(done, key=lambda p: p.value))
+    vals = [p.value for p in pts]
+    return SweepResult(
+        path, v0, pts, ends,
+        stability_boundaries=crossings(vals, [p.spectral_radius - 1.0 for p in pts]),
+        zero_velocity=crossings(vals, [p.indicators["mean_velocity"] for p in pts]),
+        feasibility_boundaries=crossings(vals, [p.indicators["min_ankle_height"] for p in pts]))

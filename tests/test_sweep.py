@@ -1,0 +1,99 @@
+"""One-parameter sweeps of the orbit: continuation over a grid, stability per point,
+resumable storage, and the CLI's handling of bad ranges."""
+
+from __future__ import annotations
+
+import csv
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from hopleg_pin import load_params
+from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.studies.sweep import PointStore, crossings, sweep
+
+
+def test_crossings_interpolate_sign_changes():
+    assert crossings([0.0, 1.0, 2.0], [-1.0, 1.0, 3.0]) == (0.5,)
+    assert crossings([0.0, 1.0, 2.0, 3.0], [1.0, -1.0, -1.0, 3.0]) == (0.5, 2.25)
+    assert crossings([0.0, 1.0], [1.0, 2.0]) == ()
+
+
+@pytest.fixture(scope="module")
+def case_a():
+    return load_params().case("A"), np.array(load_cache()["A"]["touchdown_state"])
+
+
+def test_kv_sweep_around_case_a_is_stable_and_faster_with_kv(case_a, tmp_path):
+    """Paper, Fig. 7: around A the velocity grows with K_v (nearly linearly) and the orbits
+    stay stable; every point is a converged orbit stored as one CSV row."""
+    p, x0 = case_a
+    store = PointStore(tmp_path, p, "control.Kv", 0.35, 0.45, 0.05)
+    res = sweep(p, "control.Kv", 0.35, 0.45, 0.05, x0, store=store)
+    assert res.status == "completed"
+    assert [pt.value for pt in res.points] == pytest.approx([0.35, 0.4, 0.45])
+    assert all(pt.stable and pt.spectral_radius < 1 for pt in res.points)
+    v = [pt.indicators["mean_velocity"] for pt in res.points]
+    assert v[0] < v[1] < v[2]
+    assert abs((v[2] - v[1]) - (v[1] - v[0])) < 0.1 * (v[2] - v[0])  # nearly linear
+    assert res.ends == {"up": "reached 0.45", "down": "reached 0.35"}
+    rows = list(csv.DictReader((tmp_path / "points.csv").open()))
+    assert len(rows) == 3
+    # the stored states are the orbits: the middle one is case A's
+    mid = [pt for pt in res.points if abs(pt.value - 0.4) < 1e-12][0]
+    np.testing.assert_allclose(mid.touchdown_state, x0, atol=1e-8)
+
+
+def test_interrupted_sweep_resumes_without_recomputing(case_a, tmp_path):
+    p, x0 = case_a
+    seen = []
+
+    def stop_after_two(msg):
+        seen.append(msg)
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    store = PointStore(tmp_path, p, "control.Kv", 0.4, 0.5, 0.05)
+    with pytest.raises(KeyboardInterrupt):
+        sweep(p, "control.Kv", 0.4, 0.5, 0.05, x0, store=store, progress=stop_after_two)
+    assert len(list(csv.DictReader((tmp_path / "points.csv").open()))) == 2
+    said = []
+    res = sweep(p, "control.Kv", 0.4, 0.5, 0.05, x0,
+                store=PointStore(tmp_path, p, "control.Kv", 0.4, 0.5, 0.05),
+                progress=said.append)
+    assert len(said) == 1 and said[0].startswith("control.Kv = 0.5")  # only the missing one
+    assert [pt.value for pt in res.points] == pytest.approx([0.4, 0.45, 0.5])
+    assert len(list(csv.DictReader((tmp_path / "points.csv").open()))) == 3
+
+
+def test_another_sweep_in_the_same_directory_is_refused(case_a, tmp_path):
+    p, _ = case_a
+    PointStore(tmp_path, p, "control.Kv", 0.4, 0.5, 0.05).open()
+    with pytest.raises(ValueError, match="holds another sweep"):
+        PointStore(tmp_path, p, "control.E0", 900, 1100, 50).open()
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "hopleg_pin.cli", "sweep", *args],
+                          capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--param", "control.nope", "--from", "0", "--to", "1", "--step", "0.1"],
+     "--param: 'control.nope'"),
+    (["--param", "control.Kv", "--from", "1", "--to", "0", "--step", "0.1"],
+     "--from 1 is above --to 0"),
+    (["--param", "control.Kv", "--from", "0.5", "--to", "1", "--step", "0.1"],
+     "the start value 0.4 is outside [0.5, 1]"),
+    (["--param", "control.Kv", "--from", "0", "--to", "1", "--step", "0"],
+     "step: 0.0 is not a positive number"),
+    (["--param", "control.E0", "--from", "-5", "--to", "2000", "--step", "100"],
+     "control.E0"),
+])
+def test_cli_bad_ranges_are_one_line_errors(args, needle):
+    r = _cli("--case", "A", *args)
+    assert r.returncode == 2, r.stderr
+    assert needle in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
