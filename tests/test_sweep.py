@@ -97,3 +97,26 @@ def test_cli_bad_ranges_are_one_line_errors(args, needle):
     assert r.returncode == 2, r.stderr
     assert needle in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+
+
+def test_tiny_stability_map_and_its_resume(tmp_path):
+    """Two E0 columns of three K_v points around B: stable, in place at K_v = 0 with the
+    forward/backward split between; rerunning into the same directory recomputes nothing."""
+    from hopleg_pin.studies.stability_map import render, stability_map
+    p = load_params().case("B")
+    x0 = np.array(load_cache()["B"]["touchdown_state"])
+    args = (p, "control.E0", (950.0, 1000.0, 50.0), "control.Kv", (-0.05, 0.05, 0.05), x0)
+    m = stability_map(*args, out=tmp_path)
+    assert [c.x for c in m.columns] == [950.0, 1000.0]
+    for c in m.columns:
+        assert [pt.value for pt in c.sweep.points] == pytest.approx([-0.05, 0.0, 0.05])
+        assert all(pt.stable for pt in c.sweep.points)
+        (v0,) = c.sweep.zero_velocity
+        assert -0.05 < v0 < 0.05
+    assert len(m.points()) == 6 and (tmp_path / "map.json").exists()
+    text = render(m)
+    assert "control.Kv" in text and text.count("\n") >= 4
+    said = []
+    again = stability_map(*args, out=tmp_path, progress=said.append)
+    assert not [s for s in said if "radius" in s]      # every orbit came from the store
+    assert again.points() == m.points()

@@ -7,7 +7,7 @@ import math
 import sys
 from pathlib import Path
 
-__all__ = ["add_parser", "cmd_sweep"]
+__all__ = ["add_parser", "cmd_sweep", "cmd_map"]
 
 
 def add_parser(sub) -> None:
@@ -27,47 +27,76 @@ def add_parser(sub) -> None:
                          "result.json here; rerunning the same sweep into DIR resumes it")
     sp.set_defaults(func=cmd_sweep)
 
+    sp = sub.add_parser("map", help="stability map in two parameters (the paper's Fig. 8): "
+                                    "a sweep in y from every orbit of a sweep in x")
+    _add_common(sp)
+    for axis, default in (("x", "control.E0"), ("y", "control.Kv")):
+        sp.add_argument(f"--{axis}", default=default, metavar="PATH",
+                        help=f"{axis} parameter, dotted path (default {default})")
+        sp.add_argument(f"--{axis}-range", nargs=3, type=float, required=True,
+                        metavar=("LO", "HI", "STEP"), help=f"{axis} grid: from, to, step")
+    sp.add_argument("--out", metavar="DIR",
+                    help="keep every sub-sweep here (spine/, col_NNN/) and map.json; "
+                         "rerunning the same map into DIR resumes it")
+    sp.set_defaults(func=cmd_map)
 
-def cmd_sweep(args) -> int:
-    from ..cli import _jsonable, _params
+
+def _check_range(p, opt: str, path: str, lo: float, hi: float, step: float,
+                 names=("--from", "--to", "--step")) -> None:
     from ..errors import CliError
     from ..params import replace_path
-    from .cache import cached_guess
-    from .cli_orbit import _nearest_case
     from .continuation import get_path
-    from .homotopy import first_orbit
-    from .sweep import PointStore, sweep
-
-    p = _params(args)
     try:
-        get_path(p, args.param)
+        get_path(p, path)
     except AttributeError:
-        raise CliError(f"--param: {args.param!r} is not a parameter path; allowed: a dotted "
+        raise CliError(f"{opt}: {path!r} is not a parameter path; allowed: a dotted "
                        f"path such as control.Kv or control.E0") from None
-    for name, v in (("--from", args.lo), ("--to", args.hi), ("--step", args.step)):
+    for name, v in zip(names, (lo, hi, step)):
         if not math.isfinite(v):
             raise CliError(f"{name}: got {v}; allowed: a finite number")
-    if args.lo > args.hi:
-        raise CliError(f"--from {args.lo:g} is above --to {args.hi:g}; allowed: from <= to")
-    replace_path(p, args.param, args.lo)   # the range itself must be valid for the field
-    replace_path(p, args.param, args.hi)
+    if lo > hi:
+        raise CliError(f"{names[0]} {lo:g} is above {names[1]} {hi:g}; allowed: from <= to")
+    replace_path(p, path, lo)   # the range itself must be valid for the field
+    replace_path(p, path, hi)
+
+
+def _out_dir(args):
+    from ..errors import CliError
     out = Path(args.out) if args.out else None
     if out is not None and out.exists() and not out.is_dir():
         raise CliError(f"--out: {str(out)!r} exists and is not a directory")
+    return out
+
+
+def _say(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _start_guess(p, case):
+    from ..errors import CliError
+    from .cache import cached_guess
+    from .cli_orbit import _nearest_case
+    from .homotopy import first_orbit
+    hit = cached_guess(p, case or _nearest_case(p))
+    if hit is not None:
+        return hit[0]
+    _say("no cached guess; finding the first orbit")
+    h = first_orbit(p, progress=_say)
+    if h.status != "converged":
+        raise CliError(f"no orbit at the start parameters ({h.status}: {h.message})")
+    return h.orbit.touchdown_state
+
+
+def cmd_sweep(args) -> int:
+    from ..cli import _jsonable, _params
+    from .sweep import PointStore, sweep
+
+    p = _params(args)
+    _check_range(p, "--param", args.param, args.lo, args.hi, args.step)
+    out = _out_dir(args)
     store = PointStore(out, p, args.param, args.lo, args.hi, args.step) if out else None
-
-    def say(msg):
-        print(msg, file=sys.stderr, flush=True)
-
-    hit = cached_guess(p, args.case or _nearest_case(p))
-    if hit is None:
-        say("sweep: no cached guess; finding the first orbit")
-        h = first_orbit(p, progress=say)
-        if h.status != "converged":
-            raise CliError(f"no orbit at the start parameters ({h.status}: {h.message})")
-        guess = h.orbit.touchdown_state
-    else:
-        guess = hit[0]
+    say = _say
+    guess = _start_guess(p, args.case)
     try:
         res = sweep(p, args.param, args.lo, args.hi, args.step, guess, store=store,
                     progress=say)
@@ -103,3 +132,33 @@ def _print_table(res) -> None:
           f"min z_B = 0 at: {[round(v, 5) for v in s['feasibility_boundaries']]}")
     for k, v in s["ends"].items():
         print(f"{k}: {v}")
+
+
+def cmd_map(args) -> int:
+    from ..cli import _jsonable, _params
+    from .stability_map import render, stability_map
+
+    p = _params(args)
+    _check_range(p, "--x", args.x, *args.x_range, names=("--x-range LO", "HI", "STEP"))
+    _check_range(p, "--y", args.y, *args.y_range, names=("--y-range LO", "HI", "STEP"))
+    out = _out_dir(args)
+    guess = _start_guess(p, args.case)
+    try:
+        m = stability_map(p, args.x, tuple(args.x_range), args.y, tuple(args.y_range), guess,
+                          out=out, progress=_say)
+    except KeyboardInterrupt:
+        where = f"; rerun the same command to resume from {out}" if out else \
+            " (nothing kept: pass --out DIR to keep the sweeps and resume)"
+        print(f"hopleg map: interrupted{where}", file=sys.stderr)
+        return 130
+    if args.json:
+        print(json.dumps(_jsonable(dict(m.summary(), points=m.points())), indent=2))
+    else:
+        print(render(m))
+        for c in m.columns:
+            s = c.summary()
+            print(f"{m.x_path} = {c.x:g}: stable {m.y_path} in {s['stable_range']}, "
+                  f"boundaries {[round(v, 4) for v in s['stability_boundaries']]}, "
+                  f"v = 0 at {[round(v, 4) for v in s['zero_velocity']]}, "
+                  f"z_B = 0 at {[round(v, 4) for v in s['feasibility_boundaries']]}")
+    return 0
