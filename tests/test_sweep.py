@@ -120,3 +120,18 @@ def test_tiny_stability_map_and_its_resume(tmp_path):
     again = stability_map(*args, out=tmp_path, progress=said.append)
     assert not [s for s in said if "radius" in s]      # every orbit came from the store
     assert again.points() == m.points()
+
+
+def test_cli_sweep_json_and_out(tmp_path):
+    import json
+    r = _cli("--case", "A", "--param", "control.Kv", "--from", "0.4", "--to", "0.45",
+             "--step", "0.05", "--json", "--out", str(tmp_path / "kv"))
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["status"] == "completed" and len(d["points"]) == 2
+    assert [round(pt["value"], 9) for pt in d["points"]] == [0.4, 0.45]
+    assert all(pt["stable"] == 1 for pt in d["points"])
+    assert d["stable_range"] == [0.4, 0.45]
+    saved = json.loads((tmp_path / "kv" / "result.json").read_text())
+    assert saved["parameters"]["control"]["Kv"] == 0.4 and saved["points"] == 2
+    assert len(list(csv.DictReader((tmp_path / "kv" / "points.csv").open()))) == 2
