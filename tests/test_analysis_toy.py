@@ -409,3 +409,27 @@ def test_pseudo_arclength_passes_two_folds():
     # natural continuation cannot do this: it would jump branches at the first fold
     ps = [pt.p for pt in res.points]
     assert max(ps) > 2.0 - 1e-6 and min(ps[len(ps) // 2:]) < -1.5
+
+
+@pytest.mark.parametrize("where", ["rhs", "guard"])
+def test_a_vector_field_or_guard_that_cannot_be_evaluated_ends_the_run_with_a_status(where):
+    """A singular linear solve inside the right-hand side or a guard (as in a stuck stance
+    mode at a degenerate state) is a run status, not an exception."""
+    from hopleg_pin.hybrid.engine import Guard, RunStatus, Transition, run_hybrid
+    from toy_systems import ToyMode, ToySystem
+
+    def rhs(x):
+        if where == "rhs" and x[0] > 1.0:
+            np.linalg.solve(np.zeros((2, 2)), np.ones(2))
+        return np.array([1.0, 0.0])
+
+    def guard(x):
+        if where == "guard" and x[0] > 1.0:
+            np.linalg.solve(np.zeros((2, 2)), np.ones(2))
+        return x[0] - 5.0
+
+    mode = ToyMode("m", rhs, lambda x: np.zeros((2, 2)),
+                   (Transition(Guard("g", guard, +1), status=RunStatus.FELL),))
+    run = run_hybrid(ToySystem({"m": mode}), "m", np.zeros(2), t_max=10.0)
+    assert run.status == RunStatus.INTEGRATOR_FAILED
+    assert "Singular matrix" in run.message

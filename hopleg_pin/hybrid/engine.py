@@ -267,7 +267,13 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
     armed = [abs(h) > 1e-12 for h in h_prev]
     ts, xs, interps = [t0], [y0], []
     while True:
-        msg = solver.step()
+        try:
+            msg = solver.step()
+        except np.linalg.LinAlgError as e:
+            # a vector field that cannot be evaluated (e.g. a singular holding-torque system
+            # of a stuck mode) ends the run with a status, like any integrator failure
+            return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, \
+                f"right-hand side failed near t={solver.t:.9g} s: {e}"
         if solver.status == "failed":
             return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, str(msg)
         t_new, y_new = solver.t, solver.y
@@ -276,7 +282,11 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
         dense = None if variational else solver.dense_output()
         # earliest crossing among armed guards in this step
         hit, hit_t = None, math.inf
-        h_new = [g(y_new[:n]) for g in guards]
+        try:
+            h_new = [g(y_new[:n]) for g in guards]
+        except np.linalg.LinAlgError as e:
+            return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, \
+                f"a guard failed at t={t_new:.9g} s: {e}"
         for i, g in enumerate(guards):
             if not armed[i]:
                 if abs(h_new[i]) > 1e-12:

@@ -189,14 +189,21 @@ def sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *
         if store is not None:
             store.add(p)
 
-    def solve(value: float, g) -> OrbitResult:
-        return find_orbit(replace_path(params, path, value), g)
+    def solve(value: float, g) -> OrbitResult | None:
+        try:
+            return find_orbit(replace_path(params, path, value), g)
+        except (ArithmeticError, RuntimeError, np.linalg.LinAlgError) as e:
+            # a failure of the analysis at a degenerate orbit (e.g. a grazing event): this
+            # grid point has no usable orbit; the walk bisects or ends here
+            say(f"{path} = {value:g}: {type(e).__name__}: {e}")
+            return None
 
     start = [p for p in done if p.direction == 0]
     if not start:
         res = solve(v0, guess)
-        if not res.converged:
-            return SweepResult(path, v0, (), {}, status=f"start failed: {res.status}")
+        if res is None or not res.converged:
+            return SweepResult(path, v0, (), {}, status="start failed: "
+                               f"{'analysis error' if res is None else res.status}")
         record(_point(res, v0, 0))
         say(f"{path} = {v0:g}: radius {res.spectral_radius:.4f}, v {res.hop.mean_velocity:+.3f}")
     ends = {}
@@ -218,7 +225,7 @@ def sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *
                     g = g + (np.array(b.touchdown_state) - np.array(a.touchdown_state)) * \
                         (value - b.value) / (b.value - a.value)
                 res = solve(value, g)
-                if res.converged:
+                if res is not None and res.converged:
                     pt = _point(res, value, direction)
                     record(pt)
                     mine.append(pt)
@@ -229,8 +236,8 @@ def sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *
                 elif level < max_halvings:
                     level += 1
                 else:
-                    ends[name] = (f"no orbit at {value:g} from {last.value:g} "
-                                  f"(Newton: {res.status})")
+                    why = "analysis error" if res is None else f"Newton: {res.status}"
+                    ends[name] = f"no orbit at {value:g} from {last.value:g} ({why})"
                     say(f"{path}: {name}: {ends[name]}")
                     break
             if not ok:
