@@ -191,7 +191,7 @@ def sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *
 
     def solve(value: float, g) -> OrbitResult | None:
         try:
-            return find_orbit(replace_path(params, path, value), g)
+            return find_orbit(replace_path(params, path, value), g, max_iter=12)
         except (ArithmeticError, RuntimeError, np.linalg.LinAlgError) as e:
             # a failure of the analysis at a degenerate orbit (e.g. a grazing event): this
             # grid point has no usable orbit; the walk bisects or ends here
