@@ -135,3 +135,16 @@ def test_cli_sweep_json_and_out(tmp_path):
     saved = json.loads((tmp_path / "kv" / "result.json").read_text())
     assert saved["parameters"]["control"]["Kv"] == 0.4 and saved["points"] == 2
     assert len(list(csv.DictReader((tmp_path / "kv" / "points.csv").open()))) == 2
+
+
+def test_a_recorded_end_is_not_walked_again(case_a, tmp_path):
+    p, x0 = case_a
+    store = PointStore(tmp_path, p, "control.Kv", 0.4, 0.45, 0.05)
+    store.open()
+    store.set_end("up", "no orbit at 0.45 from 0.4 (Newton: max_iterations)")
+    said = []
+    res = sweep(p, "control.Kv", 0.4, 0.45, 0.05, x0,
+                store=PointStore(tmp_path, p, "control.Kv", 0.4, 0.45, 0.05),
+                progress=said.append)
+    assert [pt.value for pt in res.points] == [0.4]          # only the start was solved
+    assert res.ends["up"].startswith("no orbit at 0.45") and len(said) == 1

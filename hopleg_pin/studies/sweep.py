@@ -9,7 +9,8 @@ finds no orbit; the result says where and why. The paper's Figure 7 (v against K
 columns of its Figure 8 and its Figure 9 (indicators against E0) are such sweeps.
 
 Points are appended to a :class:`PointStore` as they are found (one CSV row each, flushed),
-so an interrupted sweep resumes from the last point of each direction.
+so an interrupted sweep resumes from the last point of each direction; how a direction
+ended is recorded too, so a finished direction is not walked again.
 """
 
 from __future__ import annotations
@@ -141,6 +142,17 @@ class PointStore:
                     break  # a row cut short by a kill: the sweep recomputes it
         return points
 
+    def ends(self) -> dict:
+        """How each direction ended, as recorded (a resumed sweep does not retry them)."""
+        f = self.dir / "ends.json"
+        return json.loads(f.read_text()) if f.exists() else {}
+
+    def set_end(self, direction: str, message: str) -> None:
+        f = self.dir / "ends.json"
+        tmp = f.with_name(f.name + ".part")
+        tmp.write_text(json.dumps(dict(self.ends(), **{direction: message}), indent=2) + "\n")
+        tmp.replace(f)
+
     def add(self, p: SweepPoint) -> None:
         with self.csv.open("a", newline="") as fh:
             csv.DictWriter(fh, self._fields).writerow(p.row())
@@ -207,7 +219,11 @@ def sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *
         record(_point(res, v0, 0))
         say(f"{path} = {v0:g}: radius {res.spectral_radius:.4f}, v {res.hop.mean_velocity:+.3f}")
     ends = {}
+    recorded = store.ends() if store is not None else {}
     for direction, name, bound in ((+1, "up", hi), (-1, "down", lo)):
+        if name in recorded:
+            ends[name] = recorded[name]
+            continue
         mine = sorted((p for p in done if p.direction in (0, direction)),
                       key=lambda p: direction * p.value)
         n_max = int(math.floor(abs(bound - v0) / step + 1e-9))
@@ -242,6 +258,8 @@ def sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *
                     break
             if not ok:
                 break
+        if store is not None:
+            store.set_end(name, ends[name])
     pts = tuple(sorted(done, key=lambda p: p.value))
     vals = [p.value for p in pts]
     return SweepResult(
