@@ -148,3 +148,46 @@ def test_a_recorded_end_is_not_walked_again(case_a, tmp_path):
                 progress=said.append)
     assert [pt.value for pt in res.points] == [0.4]          # only the start was solved
     assert res.ends["up"].startswith("no orbit at 0.45") and len(said) == 1
+
+
+def test_cli_sweep_interrupted_by_sigint_keeps_its_points_and_resumes(tmp_path):
+    """Ctrl-C during a sweep: exit 130 with one line naming the directory, the points found
+    so far kept whole in points.csv; the same command then resumes and finishes."""
+    import signal
+    import time
+    out = tmp_path / "kv"
+    cmd = [sys.executable, "-m", "hopleg_pin.cli", "sweep", "--case", "A", "--param",
+           "control.Kv", "--from", "0.4", "--to", "0.55", "--step", "0.05", "--out", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        rows = list(csv.DictReader((out / "points.csv").open())) if \
+            (out / "points.csv").exists() else []
+        if len(rows) >= 2:
+            break
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted; rerun the same command to resume" in err and "Traceback" not in err
+    kept = list(csv.DictReader((out / "points.csv").open()))
+    assert 2 <= len(kept) < 4
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader((out / "points.csv").open()))
+    assert sorted(round(float(x["value"]), 9) for x in rows) == [0.4, 0.45, 0.5, 0.55]
+
+
+def test_a_row_cut_short_is_dropped_on_resume(case_a, tmp_path):
+    p, x0 = case_a
+    store = PointStore(tmp_path, p, "control.Kv", 0.4, 0.45, 0.05)
+    sweep(p, "control.Kv", 0.4, 0.45, 0.05, x0, store=store)
+    f = tmp_path / "points.csv"
+    text = f.read_text()
+    f.write_text(text[:-40])                 # the last row loses its end (a kill -9)
+    (tmp_path / "ends.json").unlink()
+    again = PointStore(tmp_path, p, "control.Kv", 0.4, 0.45, 0.05)
+    assert [pt.value for pt in again.open()] == [0.4]
+    res = sweep(p, "control.Kv", 0.4, 0.45, 0.05, x0, store=again)
+    assert [pt.value for pt in res.points] == pytest.approx([0.4, 0.45])
+    assert f.read_text().count("\n") == 3  # header + two whole rows

@@ -16,6 +16,7 @@ ended is recorded too, so a finished direction is not walked again.
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 from dataclasses import dataclass, field
@@ -133,6 +134,10 @@ class PointStore:
             with self.csv.open("w", newline="") as fh:
                 csv.DictWriter(fh, self._fields).writeheader()
             return []
+        raw = self.csv.read_bytes()
+        if raw and not raw.endswith(b"\n"):
+            # a row cut short by a kill: drop it so the next row starts on its own line
+            self.csv.write_bytes(raw[:raw.rfind(b"\n") + 1])
         points = []
         with self.csv.open(newline="") as fh:
             for r in csv.DictReader(fh):
@@ -154,8 +159,10 @@ class PointStore:
         tmp.replace(f)
 
     def add(self, p: SweepPoint) -> None:
+        buf = io.StringIO()
+        csv.DictWriter(buf, self._fields).writerow(p.row())
         with self.csv.open("a", newline="") as fh:
-            csv.DictWriter(fh, self._fields).writerow(p.row())
+            fh.write(buf.getvalue())   # one write: an interrupt cannot split the row
             fh.flush()
 
     def write_result(self, result: SweepResult, params: Params) -> Path:
