@@ -17,8 +17,6 @@ from .params import ParameterError, Params, load_params, parse_value, params_to_
 __all__ = ["main"]
 
 
-
-
 def _params(args) -> Params:
     p = load_params(getattr(args, "config", None))
     case = getattr(args, "case", None)

@@ -31,6 +31,7 @@ def add_parser(sub) -> None:
 
 def orbit_summary(res, params) -> dict:
     from ..params import params_to_dict
+    from .orbit import orbit_indicators
     out = dict(status=res.status, converged=res.converged, stable=res.stable,
                residual_norm=res.residual_norm, iterations=res.iterations,
                touchdown_state=[float(v) for v in res.touchdown_state],
@@ -44,21 +45,8 @@ def orbit_summary(res, params) -> dict:
                                  for t in fl.trivial],
             spectral_radius=fl.spectral_radius,
             section_multipliers=[[z.real, z.imag] for z in res.section_multipliers])
-    h = res.hop
-    if h is not None:
-        out.update(period=h.period, flight_time=h.flight_time, stance_time=h.stance_time,
-                   flight_fraction=h.flight_fraction, mean_velocity=h.mean_velocity,
-                   apex_height=h.apex_height, apex_com_height=h.apex_com_height,
-                   cmske=h.cmske, cmske_ratio=h.cmske_ratio,
-                   theta_r_range_deg=math.degrees(h.theta_r_max - h.theta_r_min),
-                   theta_r_min=h.theta_r_min, theta_r_max=h.theta_r_max,
-                   min_ankle_height=h.min_ankle_height, toe_ahead_of_com=h.toe_ahead_of_com,
-                   peak_vertical_force=h.peak_vertical_force,
-                   friction_needed=h.friction_needed, impulse_ratio=h.impulse_ratio,
-                   stance_force_ratio_max=h.stance_force_ratio_max,
-                   pull_duration=h.pull_duration, min_vertical_force=h.min_vertical_force,
-                   energy_before_impact=h.energy_before_impact,
-                   effective_mass=h.effective_mass)
+    if res.hop is not None:
+        out.update(orbit_indicators(res.hop))
     if res.fd_multipliers is not None:
         out.update(fd_multipliers=[[z.real, z.imag] for z in res.fd_multipliers],
                    fd_multiplier_max_abs_diff=res.fd_multiplier_max_abs_diff)

@@ -72,6 +72,13 @@ def _say(msg):
     print(msg, file=sys.stderr, flush=True)
 
 
+def _interrupted(command: str, out, kept: str) -> int:
+    where = f"; rerun the same command to resume from {out}" if out else \
+        f" (nothing kept: pass --out DIR to keep {kept} and resume)"
+    print(f"hopleg {command}: interrupted{where}", file=sys.stderr)
+    return 130
+
+
 def _start_guess(p, case):
     from ..errors import CliError
     from .cache import cached_guess
@@ -101,10 +108,7 @@ def cmd_sweep(args) -> int:
         res = sweep(p, args.param, args.lo, args.hi, args.step, guess, store=store,
                     progress=say)
     except KeyboardInterrupt:
-        where = f"; rerun the same command to resume from {out}" if out else \
-            " (nothing kept: pass --out DIR to keep the points and resume)"
-        print(f"hopleg sweep: interrupted{where}", file=sys.stderr)
-        return 130
+        return _interrupted("sweep", out, "the points")
     if store is not None:
         store.write_result(res, p)
     if args.json:
@@ -147,10 +151,7 @@ def cmd_map(args) -> int:
         m = stability_map(p, args.x, tuple(args.x_range), args.y, tuple(args.y_range), guess,
                           out=out, progress=_say)
     except KeyboardInterrupt:
-        where = f"; rerun the same command to resume from {out}" if out else \
-            " (nothing kept: pass --out DIR to keep the sweeps and resume)"
-        print(f"hopleg map: interrupted{where}", file=sys.stderr)
-        return 130
+        return _interrupted("map", out, "the sweeps")
     if args.json:
         print(json.dumps(_jsonable(dict(m.summary(), points=m.points())), indent=2))
     else:

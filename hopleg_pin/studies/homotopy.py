@@ -39,8 +39,9 @@ from ..params import Params, replace_path
 from .cache import params_digest
 from .orbit import SCALE, OrbitProblem, OrbitResult, find_orbit, unknowns_of
 
-__all__ = ["Route", "SIM_ROUTE", "PPI_ROUTE", "DEFAULT_ROUTES", "first_orbit", "HOLD_ROUTE", "KV_ROUTE", "start_guess", "HOLD_START", "HomotopyStep",
-           "HomotopyResult", "homotopy_orbit", "params_at", "default_checkpoint"]
+__all__ = ["Route", "SIM_ROUTE", "PPI_ROUTE", "HOLD_ROUTE", "KV_ROUTE", "DEFAULT_ROUTES",
+           "HOLD_START", "first_orbit", "start_guess", "HomotopyStep", "HomotopyResult",
+           "homotopy_orbit", "params_at", "default_checkpoint"]
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,8 @@ HOLD_ROUTE = Route("hold", ((("control.Pr", 400.0), ("control.Dr", 30.0)),
 HOLD_START = HOLD_ROUTE.stages
 #: from a converged orbit of case B to another K_v (A, C): one stage
 KV_ROUTE = Route("kv", ((("control.Kv", 0.0),),), 0)
+#: tried in this order by ``first_orbit`` (and ``hopleg orbit`` without a cached guess)
+DEFAULT_ROUTES = (SIM_ROUTE, PPI_ROUTE)
 
 
 def _interp(v0: float, v1: float, s: float) -> float:
@@ -132,10 +135,6 @@ def _save_checkpoint(path: Path | None, target: Params, route: Route, stage: int
     tmp.write_text(json.dumps(dict(params_digest=params_digest(target), route=route.name,
                                    stage=stage, s=s, u=[float(v) for v in u])))
     tmp.replace(path)
-
-
-#: tried in this order by ``first_orbit`` (and ``hopleg orbit`` without a cached guess)
-DEFAULT_ROUTES = (SIM_ROUTE, PPI_ROUTE)
 
 
 def start_guess(p: Params, hops: int, must_settle: bool = True) -> np.ndarray:

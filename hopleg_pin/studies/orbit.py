@@ -38,7 +38,7 @@ from ..hybrid.simulate import Hop, hops_of_run
 from ..params import Params
 
 __all__ = ["UNKNOWNS", "OrbitProblem", "OrbitResult", "find_orbit", "unknowns_of",
-           "state_of"]
+           "state_of", "orbit_indicators"]
 
 #: indices of the shooting unknowns in the 12-state [q, v]
 UNKNOWNS = np.array([6, 7, 2, 3, 4, 5, 8, 9, 10, 11])
@@ -150,6 +150,24 @@ class OrbitProblem:
     def floquet(self, M: np.ndarray, x0: np.ndarray) -> FloquetResult:
         return floquet(M, (("time shift", self.system.flight_rhs(x0)), ("symmetry", E_XA)),
                        n_zero=3, tol=1e-5, angle_tol=1e-3, zero_tol=1e-7)
+
+
+def orbit_indicators(h: Hop) -> dict:
+    """The indicators of an orbit's hop under the names of ``hopleg orbit --json`` (SI
+    units; the wheel's angle range in degrees)."""
+    return dict(period=h.period, flight_time=h.flight_time, stance_time=h.stance_time,
+                flight_fraction=h.flight_fraction, mean_velocity=h.mean_velocity,
+                apex_height=h.apex_height, apex_com_height=h.apex_com_height,
+                cmske=h.cmske, cmske_ratio=h.cmske_ratio,
+                theta_r_range_deg=math.degrees(h.theta_r_max - h.theta_r_min),
+                theta_r_min=h.theta_r_min, theta_r_max=h.theta_r_max,
+                min_ankle_height=h.min_ankle_height, toe_ahead_of_com=h.toe_ahead_of_com,
+                peak_vertical_force=h.peak_vertical_force,
+                friction_needed=h.friction_needed, impulse_ratio=h.impulse_ratio,
+                stance_force_ratio_max=h.stance_force_ratio_max,
+                pull_duration=h.pull_duration, min_vertical_force=h.min_vertical_force,
+                energy_before_impact=h.energy_before_impact,
+                effective_mass=h.effective_mass)
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ import numpy as np
 from ..params import Params, params_to_dict, replace_path
 from .cache import params_digest
 from .continuation import get_path
-from .orbit import OrbitResult, find_orbit
+from .orbit import OrbitResult, find_orbit, orbit_indicators
 
 __all__ = ["SweepPoint", "SweepResult", "PointStore", "sweep", "crossings", "INDICATORS"]
 
@@ -113,8 +113,8 @@ class PointStore:
                          step=step)
         self.csv = self.dir / "points.csv"
         self.meta_file = self.dir / "sweep.json"
-        self._fields = list(SweepPoint(0.0, 0, False, 0.0, {k: 0.0 for k in INDICATORS},
-                                       (0.0,) * 12).row())
+        self._fields = ["value", "direction", "stable", "spectral_radius", *INDICATORS,
+                        *(f"x{i}" for i in range(12))]
 
     def open(self) -> list[SweepPoint]:
         """Create the directory or check that it holds this sweep; the points so far."""
@@ -175,17 +175,9 @@ class PointStore:
 
 
 def _point(res: OrbitResult, value: float, direction: int) -> SweepPoint:
-    h = res.hop
-    ind = dict(mean_velocity=h.mean_velocity, period=h.period,
-               flight_fraction=h.flight_fraction, apex_height=h.apex_height,
-               apex_com_height=h.apex_com_height, cmske=h.cmske, cmske_ratio=h.cmske_ratio,
-               effective_mass=h.effective_mass,
-               theta_r_range_deg=math.degrees(h.theta_r_max - h.theta_r_min),
-               min_ankle_height=h.min_ankle_height, toe_ahead_of_com=h.toe_ahead_of_com,
-               peak_vertical_force=h.peak_vertical_force, friction_needed=h.friction_needed,
-               energy_before_impact=h.energy_before_impact)
+    ind = orbit_indicators(res.hop)
     return SweepPoint(float(value), direction, bool(res.stable), float(res.spectral_radius),
-                      {k: float(v) for k, v in ind.items()},
+                      {k: float(ind[k]) for k in INDICATORS},
                       tuple(float(x) for x in res.touchdown_state))
 
 
