@@ -1,14 +1,40 @@
 """hopleg: a hopping segmented leg with inelastic foot impact, on Pinocchio.
 
 Layers, imports flowing one way: ``body`` (URDF -> Pinocchio) -> ``hybrid`` (controllers,
-phases, events, simulation) -> ``analysis`` (shooting, monodromy, Floquet); ``viz`` and
+phases, events, simulation) -> ``analysis`` (shooting, monodromy, Floquet, continuation;
+no Pinocchio) -> ``studies`` (the leg's orbits, sweeps, maps); ``viz``, ``plots`` and
 ``cli`` on top.
+
+The names below are loaded on first use, so that ``import hopleg_pin.analysis`` (or
+``hopleg_pin.params``) does not load Pinocchio.
 """
 
-from .body import Leg, load_leg
-from .hybrid.simulate import SimulationResult, simulate
-from .params import ParameterError, Params, load_params, replace_path
+from __future__ import annotations
 
-__all__ = ["Leg", "load_leg", "simulate", "SimulationResult", "Params", "ParameterError",
-           "load_params", "replace_path"]
+import importlib
+
 __version__ = "0.1.0"
+
+#: public name -> module that defines it
+_EXPORTS = {
+    "Leg": "hopleg_pin.body", "load_leg": "hopleg_pin.body",
+    "simulate": "hopleg_pin.hybrid.simulate", "SimulationResult": "hopleg_pin.hybrid.simulate",
+    "Params": "hopleg_pin.params", "ParameterError": "hopleg_pin.params",
+    "load_params": "hopleg_pin.params", "replace_path": "hopleg_pin.params",
+    "InputError": "hopleg_pin.errors",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    mod = _EXPORTS.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'hopleg_pin' has no attribute {name!r}")
+    value = getattr(importlib.import_module(mod), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

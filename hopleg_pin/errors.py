@@ -1,11 +1,16 @@
-"""The CLI's user-error type, in its own module so that every sub-command raises the class
-``hopleg`` catches, also when the CLI runs as ``python -m hopleg_pin.cli`` (then cli.py is
-``__main__`` and a class defined there would exist twice)."""
+"""Error types shared by every layer, in a module of their own so that each sub-command
+raises the class ``hopleg`` catches, also under ``python -m hopleg_pin.cli``."""
 
 from __future__ import annotations
 
-__all__ = ["CliError"]
+__all__ = ["InputError", "CliError"]
 
 
-class CliError(Exception):
-    """A user error: printed as one line, exit status 2."""
+class InputError(ValueError):
+    """Bad input from a user (a parameter, a file, a range): the message names the field or
+    file, the value and what is allowed. The CLI prints it as one line, exit status 2;
+    any other exception is a bug and keeps its traceback."""
+
+
+class CliError(InputError):
+    """A user error found by the command line itself (an option, an output path)."""

@@ -17,6 +17,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
+from .errors import InputError
+
 __all__ = [
     "ParameterError",
     "Segment",
@@ -34,7 +36,7 @@ __all__ = [
 ]
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A parameter file or value that cannot be used; the message names key, value, allowed."""
 
 

@@ -23,7 +23,7 @@ def traj(leg):
 
 
 def test_package_imports_without_meshcat_or_a_display():
-    code = ("import sys, hopleg_pin.viz, hopleg_pin.viz.cli_view, hopleg_pin.viz.browser\n"
+    code = ("import sys, hopleg_pin.viz, hopleg_pin.cli.view, hopleg_pin.viz.browser\n"
             "bad = [m for m in ('meshcat', 'pinocchio.visualize', 'zmq', 'tornado') "
             "if m in sys.modules]\n"
             "print(bad); sys.exit(1 if bad else 0)")
@@ -167,7 +167,7 @@ def test_export_html_accepts_a_simulation_result(tmp_path):
 
 # ---------------------------------------------------------------------- CLI
 def test_cli_html(tmp_path, capsys):
-    from hopleg_pin.viz import cli_view
+    from hopleg_pin.cli import view as cli_view
 
     out = tmp_path / "view.html"
     rc = cli_view.main(["--case", "A", "--hops", "1", "--html", str(out)])
@@ -180,7 +180,7 @@ def test_cli_html(tmp_path, capsys):
 def test_cli_parser_wiring():
     import argparse
 
-    from hopleg_pin.viz import cli_view
+    from hopleg_pin.cli import view as cli_view
 
     top = argparse.ArgumentParser(prog="hopleg")
     sub = top.add_subparsers(dest="command")
@@ -200,7 +200,7 @@ def test_cli_parser_wiring():
     (["--trajectory", "/nonexistent.npz", "--html", "x.html"], "--trajectory"),
 ])
 def test_cli_errors_are_one_line(argv, msg, capsys, tmp_path, monkeypatch):
-    from hopleg_pin.viz import cli_view
+    from hopleg_pin.cli import view as cli_view
 
     monkeypatch.chdir(tmp_path)
     argv = [a if a != "x.html" else str(tmp_path / "x.html") for a in argv]
@@ -213,7 +213,7 @@ def test_cli_errors_are_one_line(argv, msg, capsys, tmp_path, monkeypatch):
 
 
 def test_cli_orbit_uses_a_provider(tmp_path, leg, capsys):
-    from hopleg_pin.viz import cli_view
+    from hopleg_pin.cli import view as cli_view
 
     seen = []
 
@@ -229,7 +229,7 @@ def test_cli_orbit_uses_a_provider(tmp_path, leg, capsys):
 
 def test_load_trajectory_roundtrip(tmp_path):
     from hopleg_pin.hybrid.simulate import simulate
-    from hopleg_pin.viz.cli_view import load_trajectory
+    from hopleg_pin.hybrid.trajectory_io import load_trajectory
 
     tr = simulate(case="A", hops=1, sample_dt=5e-3).trajectory
     for suffix in (".npz", ".csv"):

@@ -123,7 +123,7 @@ def test_server_child_exits_when_parent_dies():
 
 
 def test_port_taken_is_a_clear_error(capsys):
-    from hopleg_pin.viz import cli_view
+    from hopleg_pin.cli import view as cli_view
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -144,7 +144,7 @@ def test_port_taken_cli_subprocess_has_no_traceback():
         s.bind(("127.0.0.1", 0))
         s.listen()
         port = s.getsockname()[1]
-        r = subprocess.run([sys.executable, "-m", "hopleg_pin.viz.cli_view", "--hops", "1",
+        r = subprocess.run([sys.executable, "-m", "hopleg_pin.cli", "view", "--hops", "1",
                             "--port", str(port), "--no-wait"],
                            capture_output=True, text=True, timeout=120)
     assert r.returncode == 3
@@ -170,7 +170,7 @@ def test_ctrl_c_while_looping_ends_cleanly():
     import select
     import signal
 
-    p = subprocess.Popen([sys.executable, "-m", "hopleg_pin.viz.cli_view", "--hops", "1",
+    p = subprocess.Popen([sys.executable, "-m", "hopleg_pin.cli", "view", "--hops", "1",
                           "--no-wait", "--loop", "--speed", "2"],
                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

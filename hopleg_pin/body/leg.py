@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import brentq
 
+from ..errors import InputError
 from ..params import Params, load_params
 from .urdf import JOINT_NAMES, POINT_FRAMES, urdf_from_body
 
@@ -64,11 +65,11 @@ class Leg:
     def _check_structure(self) -> None:
         names = tuple(self.model.names[1:])
         if names != JOINT_NAMES or self.model.nq != 6 or self.model.nv != 6:
-            raise ValueError(f"urdf: joints are {names} (nq={self.model.nq}); allowed: the "
+            raise InputError(f"urdf: joints are {names} (nq={self.model.nq}); allowed: the "
                              f"chain {JOINT_NAMES} of 1-DoF joints (see body/urdf.py)")
         for n in POINT_FRAMES:
             if not self.model.existFrame(n):
-                raise ValueError(f"urdf: frame {n!r} missing; allowed: a URDF with frames "
+                raise InputError(f"urdf: frame {n!r} missing; allowed: a URDF with frames "
                                  f"{POINT_FRAMES}")
 
     # ---------------------------------------------------------------- coordinate maps
@@ -187,7 +188,7 @@ class Leg:
         vals = np.array([dx(t) for t in grid])
         idx = np.nonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))[0]
         if idx.size == 0:
-            raise ValueError("standing_configuration: no foot angle puts G above A")
+            raise InputError("standing_configuration: no foot angle puts G above A")
         i = idx[np.argmin(np.abs(grid[idx]))]
         th1 = brentq(dx, grid[i], grid[i + 1], xtol=1e-14)
         return np.array([0.0, 0.0, th1, self.alpha12, self.alpha23, 0.0])

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..body.impact import cmske, friction_needed
 from ..body.leg import Leg, load_leg
+from ..errors import InputError
 from ..params import Params
 from .engine import EventRecord, HybridRun, RunStatus, run_hybrid
 from .leg_system import FLIGHT, LegHybridSystem, is_stance
@@ -31,7 +32,7 @@ def default_touchdown_state(leg: Leg) -> np.ndarray:
     E0 = leg.params.control.E0
     U = leg.potential_energy(q)
     if E0 <= U:
-        raise ValueError(f"control.E0: {E0} J is not above the standing energy {U:.1f} J; "
+        raise InputError(f"control.E0: {E0} J is not above the standing energy {U:.1f} J; "
                          f"allowed for the default touchdown state: E0 > {U:.1f} J "
                          f"(pass x0 for lower energies)")
     v = np.zeros(6)
@@ -132,9 +133,9 @@ def simulate(config: Params | Leg | str | Path | None = None, *, case: str | Non
     system = LegHybridSystem(leg)
     x0 = default_touchdown_state(leg) if x0 is None else np.asarray(x0, dtype=float)
     if x0.shape != (12,) or not np.all(np.isfinite(x0)):
-        raise ValueError(f"x0: got shape {x0.shape}; allowed: 12 finite numbers [q, v]")
+        raise InputError(f"x0: got shape {x0.shape}; allowed: 12 finite numbers [q, v]")
     if abs(x0[1]) > 1e-9:
-        raise ValueError(f"x0: zA = {x0[1]} m; allowed: a touchdown state with zA = 0")
+        raise InputError(f"x0: zA = {x0[1]} m; allowed: a touchdown state with zA = 0")
     lim = leg.params.limits
     x_plus = system.impact(x0)
     key = system.stance_after_impact(x0)

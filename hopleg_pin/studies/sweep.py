@@ -25,6 +25,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..errors import InputError
 from ..params import Params, params_to_dict, replace_path
 from .cache import params_digest
 from .continuation import get_path
@@ -122,7 +123,7 @@ class PointStore:
         if self.meta_file.exists():
             old = json.loads(self.meta_file.read_text())
             if {k: old.get(k) for k in self.meta} != self.meta:
-                raise ValueError(f"--out: {str(self.dir)!r} holds another sweep "
+                raise InputError(f"--out: {str(self.dir)!r} holds another sweep "
                                  f"({old.get('path')} over [{old.get('lo')}, {old.get('hi')}] "
                                  f"step {old.get('step')}, parameters {old.get('params_digest')})"
                                  f"; allowed: a new directory or the same sweep to resume it")
@@ -189,9 +190,9 @@ def sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *
     say = progress or (lambda m: None)
     v0 = get_path(params, path)
     if not (step > 0 and math.isfinite(step)):
-        raise ValueError(f"step: {step!r} is not a positive number; allowed: step > 0")
+        raise InputError(f"step: {step!r} is not a positive number; allowed: step > 0")
     if not (lo <= v0 <= hi):
-        raise ValueError(f"{path}: the start value {v0:g} is outside [{lo:g}, {hi:g}]; "
+        raise InputError(f"{path}: the start value {v0:g} is outside [{lo:g}, {hi:g}]; "
                          f"allowed: lo <= start <= hi")
     done = store.open() if store is not None else []
 

@@ -5,7 +5,7 @@
   or in a server started on 127.0.0.1;
 * :func:`export_html` — write one self-contained HTML file with the animation (no server,
   no network);
-* ``hopleg view`` — the command line (:mod:`hopleg_pin.viz.cli_view`).
+* ``hopleg view`` — the command line (:mod:`hopleg_pin.cli.view`).
 
 Importing this package needs neither a display nor a Meshcat server: meshcat and
 ``pinocchio.visualize`` are imported inside the functions.

@@ -14,6 +14,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..errors import InputError
 from .scene import LegScene, sample_frames
 from .server import MeshcatServer, ViewerError, close_visualizer, connect, wait_for_browser
 
@@ -219,7 +220,7 @@ def export_html(trajectory, path, *, leg=None, config=None, case: str | None = N
 
     path = Path(path)
     if path.exists() and path.is_dir():
-        raise ValueError(f"--html {path}: is a directory; allowed: a file path")
+        raise InputError(f"--html {path}: is a directory; allowed: a file path")
     leg = leg_for(trajectory, leg, config, case)
     frames = sample_frames(trajectory, fps=fps, speed=speed)
     window = RecordingWindow()

@@ -1,13 +1,6 @@
 """``hopleg view``: simulate the leg and play it in Meshcat, or write one offline HTML file.
 
-Wiring into the main CLI (``hopleg_pin/cli.py``)::
-
-    from .viz import cli_view
-    cli_view.add_parser(subparsers)        # registers "view", sets func=cli_view.main
-    ...
-    return args.func(args)                 # -> int
-
-Run on its own: ``python -m hopleg_pin.viz.cli_view --case A --hops 3``.
+Run on its own: ``python -m hopleg_pin.cli view --case A --hops 3``.
 Exit codes: 0 done, 2 bad arguments or parameters, 3 viewer/server unavailable,
 130 interrupted (Ctrl-C).
 """
@@ -18,8 +11,10 @@ import argparse
 import sys
 from pathlib import Path
 
-__all__ = ["add_parser", "build_parser", "main", "load_trajectory",
-           "studies_orbit_trajectory"]
+from ..errors import InputError
+from ..hybrid.trajectory_io import load_trajectory
+
+__all__ = ["add_parser", "build_parser", "main", "run", "studies_orbit_trajectory"]
 
 DESCRIPTION = """\
 Simulate the hopping leg and play it in the Meshcat viewer at the true time scale
@@ -91,84 +86,23 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-class _UsageError(ValueError):
+class _UsageError(InputError):
     pass
-
-
-def load_trajectory(path: str | Path):
-    """A Trajectory from a file written by ``Trajectory.save`` (.npz, or .csv: without the
-    event list, which is rebuilt from the phase changes)."""
-    import numpy as np
-
-    from ..hybrid.simulate import Trajectory
-
-    path = Path(path)
-    if not path.is_file():
-        raise _UsageError(f"--trajectory {path}: no such file")
-    if path.suffix == ".csv":
-        import csv
-
-        with open(path, newline="") as f:
-            rows = list(csv.DictReader(f))
-        if not rows or "phase" not in rows[0]:
-            raise _UsageError(f"--trajectory {path}: not a trajectory CSV (needs t, xA, ..., "
-                              f"phase columns)")
-        qn = ["xA", "zA", "th1", "th12", "th23", "thr"]
-        vn = ["d" + n for n in qn]
-        t = np.array([float(r["t"]) for r in rows])
-        q = np.array([[float(r[n]) for n in qn] for r in rows])
-        v = np.array([[float(r[n]) for n in vn] for r in rows])
-        phase = np.array([r["phase"] for r in rows])
-        energy = np.array([float(r.get("energy", "nan")) for r in rows])
-        F = np.array([[float(r.get("Fx", "nan")), float(r.get("Fz", "nan"))] for r in rows])
-        events = []
-        for i in range(len(t)):
-            if i == 0 and phase[0] == "stance":
-                events.append((float(t[0]), "touchdown"))
-            elif i > 0 and phase[i] != phase[i - 1]:
-                events.append((float(t[i]), "touchdown" if phase[i] == "stance" else "liftoff"))
-        return Trajectory(t, q, v, phase, energy, F, events)
-    try:
-        d = np.load(path, allow_pickle=False)
-        events = [(float(a), str(b)) for a, b in zip(d["event_t"], d["event_name"])]
-        return Trajectory(d["t"], d["q"], d["v"], d["phase"].astype(str), d["energy"],
-                          d["contact_force"], events)
-    except (KeyError, ValueError, OSError) as e:
-        raise _UsageError(f"--trajectory {path}: not a trajectory NPZ ({e})") from None
 
 
 def studies_orbit_trajectory(leg, *, case: str | None = None, periods: int = 3,
                              progress=None):
-    """The periodic orbit of ``leg``'s parameters as ``hopleg orbit`` finds it (Newton from
-    the cached touchdown state of ``case``, else the homotopy), simulated for
-    ``periods`` hops from its touchdown state."""
+    """The periodic orbit of ``leg``'s parameters found by the commands' one start policy
+    (:func:`hopleg_pin.studies.start.start_orbit`), simulated for ``periods`` hops from
+    its touchdown state."""
     from ..hybrid.simulate import simulate
+    from ..studies.start import start_orbit
 
-    try:
-        from ..studies.cache import cached_guess
-        from ..studies.homotopy import homotopy_orbit
-        from ..studies.orbit import find_orbit
-    except ImportError as e:  # pragma: no cover - the studies layer is part of the package
-        raise _UsageError(f"--orbit: the orbit layer is not available ({e}); use --hops N")
-    say = progress or (lambda msg: None)
-    p = leg.params
-    res = None
-    hit = cached_guess(p, case) if case else None
-    if hit is not None:
-        say("orbit: Newton from the cached touchdown state")
-        res = find_orbit(leg, hit[0], analyse=False)
-        if not res.converged:
-            res = None
-    if res is None:
-        say("orbit: homotopy from an easy start (this takes a few minutes)")
-        h = homotopy_orbit(p, progress=say)
-        res = h.orbit
-        # a failed homotopy may return the last converged point of its path, at other
-        # parameters: that is not this orbit
-        if h.status != "converged" or res is None or not res.converged:
-            raise _UsageError(f"--orbit: no periodic orbit found ({h.status}: {h.message}); "
-                              f"use --hops N to watch a simulation instead")
-    return simulate(leg, hops=periods, x0=res.touchdown_state).trajectory
+    st = start_orbit(leg.params, case, analyse=False, progress=progress)
+    if not st.converged:
+        raise _UsageError(f"--orbit: no periodic orbit found ({st.message}); use --hops N "
+                          f"to watch a simulation instead")
+    return simulate(leg, hops=periods, x0=st.orbit.touchdown_state).trajectory
 
 
 def _orbit(leg, args, orbit_trajectory, err):
@@ -185,8 +119,7 @@ def main(args=None, *, orbit_trajectory=None, out=None, err=None) -> int:
     printed as one line (no traceback)."""
     out = sys.stdout if out is None else out
     err = sys.stderr if err is None else err
-    from ..params import ParameterError
-    from .server import HINT, ViewerError
+    from ..viz.server import HINT, ViewerError
 
     if args is None or isinstance(args, (list, tuple)):
         args = build_parser().parse_args(None if args is None else list(args))
@@ -195,7 +128,7 @@ def main(args=None, *, orbit_trajectory=None, out=None, err=None) -> int:
     except ViewerError as e:
         print(f"hopleg view: error: {e}\n{HINT}", file=err)
         return 3
-    except (_UsageError, ParameterError, ValueError) as e:   # as hopleg's own CLI does
+    except InputError as e:   # as hopleg's own CLI does
         print(f"hopleg view: error: {e}", file=err)
         return 2
     except KeyboardInterrupt:
@@ -220,8 +153,8 @@ def _leg(args):
 
 
 def _main(args, orbit_trajectory, out, err) -> int:
-    from .player import export_html, open_viewer, play
-    from .server import close_visualizer
+    from ..viz.player import export_html, open_viewer, play
+    from ..viz.server import close_visualizer
 
     if not args.speed > 0:
         raise _UsageError(f"--speed: {args.speed}; allowed: a positive number")
@@ -255,10 +188,7 @@ def _main(args, orbit_trajectory, out, err) -> int:
         else:
             from ..hybrid.simulate import simulate
 
-            try:
-                res = simulate(leg, hops=hops)
-            except ValueError as e:
-                raise _UsageError(str(e)) from None
+            res = simulate(leg, hops=hops)
             traj = res.trajectory
             print(f"simulated {what}: {len(res.hops)} complete hop(s), "
                   f"t = 0 .. {traj.t[-1]:.3f} s, status {res.status.value}"
@@ -286,5 +216,4 @@ def _main(args, orbit_trajectory, out, err) -> int:
             server.stop()
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+run = main

@@ -4,19 +4,17 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
-import numpy as np
+from .common import add_common, jsonable, out_dir, params_from_args, say, write_atomic
 
-__all__ = ["add_parser", "cmd_orbit", "orbit_summary"]
+__all__ = ["add_parser", "run", "orbit_summary"]
 
 
 def add_parser(sub) -> None:
-    from ..cli import _add_common
     sp = sub.add_parser("orbit", help="periodic orbit by shooting, Floquet multipliers, "
                                       "indicators")
-    _add_common(sp)
+    add_common(sp)
     sp.add_argument("--check-fd", action="store_true",
                     help="also compute the section map Jacobian by finite differences and "
                          "compare the multipliers")
@@ -26,12 +24,12 @@ def add_parser(sub) -> None:
                     help="homotopy checkpoint (default: ~/.cache/hopleg/homotopy-<digest>.json); "
                          "an interrupted homotopy resumes from it")
     sp.add_argument("--out", metavar="DIR", help="write orbit.json and the orbit trajectory")
-    sp.set_defaults(func=cmd_orbit)
+    sp.set_defaults(func=run)
 
 
 def orbit_summary(res, params) -> dict:
     from ..params import params_to_dict
-    from .orbit import orbit_indicators
+    from ..studies.orbit import orbit_indicators
     out = dict(status=res.status, converged=res.converged, stable=res.stable,
                residual_norm=res.residual_norm, iterations=res.iterations,
                touchdown_state=[float(v) for v in res.touchdown_state],
@@ -53,74 +51,40 @@ def orbit_summary(res, params) -> dict:
     return out
 
 
-def cmd_orbit(args) -> int:
-    from ..cli import _jsonable, _params, _write_atomic
-    from ..errors import CliError
+def run(args) -> int:
     from ..params import params_to_dict
-    from .cache import cached_guess
-    from .homotopy import first_orbit
-    from .orbit import find_orbit
+    from ..studies.start import start_orbit
 
-    p = _params(args)
-    out_dir = Path(args.out) if args.out else None
-    if out_dir is not None and out_dir.exists() and not out_dir.is_dir():
-        raise CliError(f"--out: {str(out_dir)!r} exists and is not a directory")
-
-    def say(msg):
-        print(msg, file=sys.stderr, flush=True)
-
-    res = None
-    hit = None if args.from_scratch else cached_guess(p, args.case or _nearest_case(p))
-    if hit is not None:
-        guess, exact = hit
-        say(f"orbit: starting from the cached touchdown state"
-            f"{'' if exact else ' of a nearby case'}")
-        res = find_orbit(p, guess, check_fd=args.check_fd)
-        if not res.converged:
-            say(f"orbit: Newton from the cached guess: {res.status}; trying the homotopy")
-            res = None
-    if res is None:
-        say("orbit: no cached guess; looking for the first orbit (simulation, then homotopy)")
-        from .homotopy import default_checkpoint
-        ck = Path(args.checkpoint) if args.checkpoint else default_checkpoint(p)
-        hres = first_orbit(p, progress=say, checkpoint=ck)
-        res = hres.orbit
-        if hres.status != "converged":
-            # hres.orbit, if any, is the last converged point of the path, at *other*
-            # parameters: report it as such, never as the requested orbit
-            fail = dict(status=hres.status, converged=False, stable=None,
-                        message=hres.message, parameters=params_to_dict(p))
-            if res is not None and res.converged and res.params is not None:
-                fail["last_converged_on_the_path"] = orbit_summary(res, res.params)
-            print(json.dumps(_jsonable(fail), indent=2) if args.json else
-                  f"status: {hres.status}\n{hres.message}\n(no orbit at the requested "
-                  f"parameters; the checkpoint {ck} keeps the last converged step)")
-            return 1
-        if args.check_fd and res.converged and res.fd_multipliers is None:
-            res = find_orbit(p, res.touchdown_state, check_fd=True)
+    p = params_from_args(args)
+    out = out_dir(args.out)
+    start = start_orbit(p, args.case, from_scratch=args.from_scratch, check_fd=args.check_fd,
+                        checkpoint=Path(args.checkpoint) if args.checkpoint else None,
+                        progress=say)
+    if not start.converged:
+        # start.last_converged, if any, is at *other* parameters: reported as such, never
+        # as the requested orbit
+        fail = dict(status=start.detail or start.status.value, converged=False, stable=None,
+                    message=start.message, parameters=params_to_dict(p))
+        last = start.last_converged
+        if last is not None and last.params is not None:
+            fail["last_converged_on_the_path"] = orbit_summary(last, last.params)
+        print(json.dumps(jsonable(fail), indent=2) if args.json else
+              f"status: {fail['status']}\n{start.message}\n(no orbit at the requested "
+              f"parameters)")
+        return 1
+    res = start.orbit
     summary = orbit_summary(res, p)
-    if out_dir is not None:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        _write_atomic(out_dir / "orbit.json", json.dumps(_jsonable(summary), indent=2))
-        if res.converged:
-            from ..hybrid.simulate import simulate
-            sim = simulate(p, hops=1, x0=res.touchdown_state)
-            sim.trajectory.save(out_dir / "orbit_trajectory.csv")
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        write_atomic(out / "orbit.json", json.dumps(jsonable(summary), indent=2))
+        from ..hybrid.simulate import simulate
+        sim = simulate(p, hops=1, x0=res.touchdown_state)
+        sim.trajectory.save(out / "orbit_trajectory.csv")
     if args.json:
-        print(json.dumps(_jsonable(summary), indent=2))
+        print(json.dumps(jsonable(summary), indent=2))
     else:
         _print_human(summary)
     return 0 if res.converged else 1
-
-
-def _nearest_case(p) -> str | None:
-    """The shipped case whose K_v is nearest (a guess for --set runs)."""
-    best, dist = None, math.inf
-    for name, over in p.cases.items():
-        kv = over.get("control.Kv")
-        if kv is not None and abs(kv - p.control.Kv) < dist:
-            best, dist = name, abs(kv - p.control.Kv)
-    return best
 
 
 def _print_human(s: dict) -> None:

@@ -1,0 +1,50 @@
+"""The ``hopleg`` command line: one module per sub-command, each with ``add_parser(sub)``
+and ``run(args) -> exit code``; shared options and helpers in :mod:`.common`.
+
+User errors (:class:`~hopleg_pin.errors.InputError`: a bad parameter, option, file or
+path) are printed as one line with exit status 2; Ctrl-C exits 130; anything else is a
+bug and keeps its traceback. Nothing outside this package imports from it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from ..errors import InputError
+
+__all__ = ["main", "build_parser", "COMMANDS"]
+
+#: sub-command modules of this package, in the order ``hopleg --help`` lists them
+COMMANDS = ("info", "urdf", "simulate", "orbit", "sweep", "map", "view")
+
+_DESCRIPTION = ("hopleg: dynamics, stability and control of a hopping segmented leg with "
+                "inelastic foot impact (Zelei et al., Nonlinear Dynamics 2019), on Pinocchio.")
+
+
+def _version() -> str:
+    from .. import __version__
+    return __version__
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="hopleg", description=_DESCRIPTION)
+    ap.add_argument("--version", action="version", version=f"hopleg {_version()}")
+    sub = ap.add_subparsers(dest="command", required=True)
+    for name in COMMANDS:
+        importlib.import_module(f"{__name__}.{name}").add_parser(sub)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except InputError as e:
+        print(f"hopleg {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"hopleg {args.command}: interrupted", file=sys.stderr)
+        return 130

@@ -1,0 +1,102 @@
+"""What every sub-command shares: the common options, the parameter set they describe,
+output paths checked before the work starts, files written whole or not at all, JSON."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import CliError
+from ..params import Params, load_params, parse_value, replace_path
+
+__all__ = ["add_common", "params_from_args", "write_atomic", "jsonable", "say",
+           "out_dir", "interrupted", "CliError"]
+
+
+def add_common(sp: argparse.ArgumentParser, case: bool = True, json: bool = True) -> None:
+    sp.add_argument("--config", metavar="F", help="parameter TOML file (default: the paper)")
+    if case:
+        sp.add_argument("--case", metavar="NAME", help="named case of the config (A, B, C)")
+    sp.add_argument("--set", action="append", metavar="PATH=VALUE",
+                    help="override one parameter by dotted path, e.g. control.Kv=0.3 "
+                         "(angles as *_deg in degrees); repeatable")
+    if json:
+        sp.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+def params_from_args(args) -> Params:
+    """The parameter set of ``--config``, ``--case`` and ``--set``."""
+    p = load_params(getattr(args, "config", None))
+    case = getattr(args, "case", None)
+    if case:
+        p = p.case(case)
+    for item in getattr(args, "set", None) or []:
+        if "=" not in item:
+            raise CliError(f"--set {item!r}: expected path=value, e.g. control.Kv=0.3")
+        path, text = item.split("=", 1)
+        p = replace_path(p, path.strip(), parse_value(text.strip()))
+    return p
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` whole or not at all (a ``.part`` file renamed over it)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".part")
+    try:
+        tmp.write_text(text)
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def out_dir(value: str | None, option: str = "--out") -> Path | None:
+    """An output directory, checked (and created) before the work starts, so that a bad
+    path fails in one line instead of after minutes of computing."""
+    if not value:
+        return None
+    d = Path(value)
+    if d.exists() and not d.is_dir():
+        raise CliError(f"{option}: {str(d)!r} exists and is not a directory; allowed: a "
+                       f"directory or a new path")
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        probe = d / ".hopleg-write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise CliError(f"{option}: cannot write into {str(d)!r} ({e.strerror}); allowed: a "
+                       f"writable directory") from None
+    return d
+
+
+def jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if hasattr(x, "value") and not isinstance(x, (str, bytes)):  # enums
+        return x.value
+    return x
+
+
+def say(msg: str) -> None:
+    """Progress and notes go to stderr (stdout carries the result)."""
+    print(msg, file=sys.stderr, flush=True)
+
+
+def interrupted(command: str, out: Path | None, kept: str) -> int:
+    where = f"; rerun the same command to resume from {out}" if out else \
+        f" (nothing kept: pass --out DIR to keep {kept} and resume)"
+    print(f"hopleg {command}: interrupted{where}", file=sys.stderr)
+    return 130
