@@ -18,9 +18,14 @@ __version__ = "0.1.0"
 #: public name -> module that defines it
 _EXPORTS = {
     "Leg": "hopleg_pin.body", "load_leg": "hopleg_pin.body",
-    "simulate": "hopleg_pin.hybrid.simulate", "SimulationResult": "hopleg_pin.hybrid.simulate",
+    # the Python API (hopleg_pin/api.py): the commands' counterparts
+    "simulate": "hopleg_pin.api", "orbit": "hopleg_pin.api", "sweep": "hopleg_pin.api",
+    "ImplausibleRunWarning": "hopleg_pin.api",
+    "SimulationResult": "hopleg_pin.hybrid.simulate", "OrbitResult": "hopleg_pin.studies.orbit",
+    "SweepResult": "hopleg_pin.studies.sweep",
     "Params": "hopleg_pin.params", "ParameterError": "hopleg_pin.params",
     "load_params": "hopleg_pin.params", "replace_path": "hopleg_pin.params",
+    "replace_paths": "hopleg_pin.params", "get_path": "hopleg_pin.params",
     "InputError": "hopleg_pin.errors",
 }
 

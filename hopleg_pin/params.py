@@ -3,7 +3,8 @@
 Every field carries its unit, bounds and a doc string in ``dataclasses.field(metadata=...)``;
 the loader checks each value against them and names the key, the value and what is allowed.
 Angles are degrees in the TOML files (key suffix ``_deg``) and radians in the objects.
-A sweep changes one value with :func:`replace_path` (``"control.Kv"``).
+A dotted path (``"control.Kv"``, ``"springs.alpha12_deg"``) is read by :func:`get_path` and
+written by :func:`replace_path`, both in TOML units (angles as ``*_deg`` in degrees).
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ __all__ = [
     "load_params",
     "default_config_path",
     "replace_path",
+    "replace_paths",
+    "get_path",
     "params_to_dict",
 ]
 
@@ -347,9 +350,16 @@ def load_params(config: str | Path | None = None) -> Params:
     """Load a parameter file (default: the paper's Tables 1-3)."""
     path = Path(config) if config is not None else default_config_path()
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except OSError as e:
         raise ParameterError(f"config: cannot read {str(path)!r}: {e.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ParameterError(
+            f"config: {str(path)!r} is not a UTF-8 text file (byte 0x{raw[e.start]:02x} at "
+            f"offset {e.start}); allowed: a TOML parameter file such as "
+            f"{default_config_path().name}") from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -361,8 +371,55 @@ def _field(obj: Any, name: str, key: str) -> dataclasses.Field:
     for f in dataclasses.fields(obj):
         if f.name == name:
             return f
-    names = [f.name for f in dataclasses.fields(obj) if f.name not in ("cases", "source")]
+    names = [f"{f.name}_deg" if f.metadata.get("deg") else f.name
+             for f in dataclasses.fields(obj) if f.name not in ("cases", "source")]
     raise ParameterError(f"{key}: unknown parameter {name!r}; allowed: {', '.join(names)}")
+
+
+def _split(path: str, key: str) -> list[str]:
+    parts = path.split(".") if isinstance(path, str) else []
+    if not parts or any(not s for s in parts):
+        raise ParameterError(f"{key}: not a dotted parameter path such as control.Kv")
+    if parts[0] in ("cases", "source"):
+        raise ParameterError(f"{key}: cannot be set; allowed: body.*, springs.*, control.*, "
+                             f"readings.*, limits.*")
+    return parts
+
+
+def _step(obj: Any, name: str, key: str) -> tuple[str, dataclasses.Field]:
+    """The field ``name`` of ``obj`` under the ``_deg`` convention: a field stored in
+    radians is addressed as ``NAME_deg`` (its value in degrees), every other one by name."""
+    deg = name.endswith("_deg")
+    fname = name[:-4] if deg else name
+    f = _field(obj, fname, key)
+    if bool(f.metadata.get("deg")) != deg:
+        want = f"{fname}_deg" if f.metadata.get("deg") else fname
+        raise ParameterError(f"{key}: unknown parameter {name!r}; did you mean {want!r}?")
+    return fname, f
+
+
+def get_path(p: Params, path: str, *, key: str | None = None) -> float:
+    """The numeric value at the dotted ``path`` in TOML units (the reader matching
+    :func:`replace_path`): ``get_path(p, "springs.alpha12_deg")`` is in degrees, so that
+    ``replace_path(p, path, get_path(p, path))`` is ``p`` again. A table, a string or a
+    boolean is refused with a message naming the key (sweeps need numbers)."""
+    key = key or path
+    obj: Any = p
+    parts = _split(path, key)
+    f = None
+    for i, name in enumerate(parts):
+        if not dataclasses.is_dataclass(obj):
+            raise ParameterError(f"{key}: {parts[i - 1]!r} is a value, not a table")
+        fname, f = _step(obj, name, key)
+        obj = getattr(obj, fname)
+    if dataclasses.is_dataclass(obj):
+        raise ParameterError(f"{key}: is a table, not a value; allowed: a numeric "
+                             f"parameter such as {key}.{dataclasses.fields(obj)[0].name}")
+    if isinstance(obj, (bool, str)) or not isinstance(obj, (int, float)):
+        raise ParameterError(f"{key}: is not numeric (a {type(obj).__name__}: {obj!r}); "
+                             f"allowed: a numeric parameter such as control.Kv, control.E0 "
+                             f"or springs.alpha12_deg")
+    return math.degrees(obj) if f.metadata.get("deg") else float(obj)
 
 
 def replace_path(p: Params, path: str, value: Any, *, key: str | None = None) -> Params:
@@ -371,21 +428,10 @@ def replace_path(p: Params, path: str, value: Any, *, key: str | None = None) ->
     Values are in TOML units: a field stored in radians is addressed as ``alpha12_deg``.
     """
     key = key or path
-    parts = path.split(".")
-    if not parts or any(not s for s in parts):
-        raise ParameterError(f"{key}: not a dotted parameter path such as control.Kv")
-    if parts[0] in ("cases", "source"):
-        raise ParameterError(f"{key}: cannot be set; allowed: body.*, springs.*, control.*, "
-                             f"readings.*, limits.*")
+    parts = _split(path, key)
 
     def rec(obj: Any, rest: list[str]) -> Any:
-        name = rest[0]
-        deg = name.endswith("_deg")
-        fname = name[:-4] if deg else name
-        f = _field(obj, fname, key)
-        if bool(f.metadata.get("deg")) != deg:
-            want = f"{fname}_deg" if f.metadata.get("deg") else fname
-            raise ParameterError(f"{key}: unknown parameter {name!r}; did you mean {want!r}?")
+        fname, f = _step(obj, rest[0], key)
         if len(rest) == 1:
             if dataclasses.is_dataclass(getattr(obj, fname)):
                 raise ParameterError(f"{key}: is a table, not a value")
@@ -399,6 +445,19 @@ def replace_path(p: Params, path: str, value: Any, *, key: str | None = None) ->
     if parts[0] == "body":
         _check_body(newp.body)
     return newp
+
+
+def replace_paths(p: Params, overrides: Mapping[str, Any] | None) -> Params:
+    """``p`` with every ``path: value`` of ``overrides`` applied by :func:`replace_path`
+    (TOML units: angles as ``*_deg`` in degrees), e.g. ``{"control.Kv": 0.3}``."""
+    if overrides is None:
+        return p
+    if not isinstance(overrides, Mapping):
+        raise ParameterError(f"set: got {overrides!r}; allowed: a mapping of dotted paths to "
+                             f"values, e.g. {{'control.Kv': 0.3}}")
+    for path, value in overrides.items():
+        p = replace_path(p, path, value)
+    return p
 
 
 def parse_value(text: str) -> Any:

@@ -11,10 +11,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CliError
-from ..params import Params, load_params, parse_value, replace_path
+from ..params import Params, load_params, parse_value, replace_paths
 
-__all__ = ["add_common", "params_from_args", "write_atomic", "jsonable", "say",
-           "out_dir", "interrupted", "CliError"]
+__all__ = ["add_common", "params_from_args", "set_overrides", "write_atomic", "jsonable",
+           "say", "out_dir", "out_file", "interrupted", "HopBar",
+           "CliError"]
 
 
 def add_common(sp: argparse.ArgumentParser, case: bool = True, json: bool = True) -> None:
@@ -28,18 +29,50 @@ def add_common(sp: argparse.ArgumentParser, case: bool = True, json: bool = True
         sp.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
 
+def set_overrides(items) -> dict:
+    """The ``--set PATH=VALUE`` options as a mapping ``{path: value}`` (values as TOML reads
+    them); the same path given twice is an error naming both values."""
+    out: dict = {}
+    text_of: dict = {}
+    for item in items or []:
+        if "=" not in item:
+            raise CliError(f"--set {item!r}: expected path=value, e.g. control.Kv=0.3")
+        path, text = (s.strip() for s in item.split("=", 1))
+        if path in out:
+            raise CliError(f"--set {path}: given twice ({text_of[path]} and {text}); allowed: "
+                           f"each parameter once")
+        out[path], text_of[path] = parse_value(text), text
+    return out
+
+
 def params_from_args(args) -> Params:
     """The parameter set of ``--config``, ``--case`` and ``--set``."""
     p = load_params(getattr(args, "config", None))
     case = getattr(args, "case", None)
     if case:
         p = p.case(case)
-    for item in getattr(args, "set", None) or []:
-        if "=" not in item:
-            raise CliError(f"--set {item!r}: expected path=value, e.g. control.Kv=0.3")
-        path, text = item.split("=", 1)
-        p = replace_path(p, path.strip(), parse_value(text.strip()))
-    return p
+    return replace_paths(p, set_overrides(getattr(args, "set", None)))
+
+
+def out_file(value, option: str, example: str = "out.txt") -> Path:
+    """An output file path, checked before the work starts: not a directory, in an existing
+    writable directory (so that a bad path fails in one line, and no ``.part`` is left)."""
+    path = Path(value)
+    if path.is_dir():
+        raise CliError(f"{option}: {str(path)!r} is a directory; allowed: a file path such as "
+                       f"{str(path / example)!r}")
+    parent = path.parent
+    if not parent.is_dir():
+        raise CliError(f"{option}: the directory {str(parent)!r} of {str(path)!r} does not "
+                       f"exist; allowed: a file in an existing directory")
+    probe = parent / f".{path.name}.hopleg-write-test"
+    try:
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise CliError(f"{option}: cannot write into {str(parent)!r} ({e.strerror}); "
+                       f"allowed: a file in a writable directory") from None
+    return path
 
 
 def write_atomic(path: Path, text: str) -> None:
@@ -93,6 +126,21 @@ def jsonable(x):
 def say(msg: str) -> None:
     """Progress and notes go to stderr (stdout carries the result)."""
     print(msg, file=sys.stderr, flush=True)
+
+
+class HopBar:
+    """A tqdm bar on stderr for ``progress(done, total)`` callbacks of simulate()."""
+
+    def __init__(self, total: int, desc: str):
+        from tqdm import tqdm
+        self.bar = tqdm(total=total, desc=desc, unit="hop", file=sys.stderr, leave=False,
+                        dynamic_ncols=True)
+
+    def __call__(self, done: int, total: int) -> None:
+        self.bar.update(done - self.bar.n)
+
+    def close(self) -> None:
+        self.bar.close()
 
 
 def interrupted(command: str, out: Path | None, kept: str) -> int:

@@ -1,25 +1,42 @@
-"""``hopleg simulate``: hop the leg from the default touchdown state; a per-hop table."""
+"""``hopleg simulate``: hop the leg from the orbit's touchdown state (or from rest); a per-hop
+table with units, a progress bar on stderr, warnings when the run leaves the sensible range."""
 
 from __future__ import annotations
 
 import json
+import math
 
 from ..params import params_to_dict
-from .common import CliError, add_common, jsonable, out_dir, params_from_args, write_atomic
+from .common import (CliError, HopBar, add_common, jsonable, out_dir, params_from_args, say,
+                     write_atomic)
 
 __all__ = ["add_parser", "run"]
 
-_HOP_COLUMNS = [("index", "hop", "{:>3d}"), ("period", "t_per[s]", "{:8.4f}"),
-                ("flight_fraction", "tF/tper", "{:7.3f}"), ("apex_height", "zAmax[m]", "{:8.3f}"),
-                ("mean_velocity", "v[m/s]", "{:7.3f}"), ("cmske", "Tc[J]", "{:7.2f}"),
-                ("cmske_ratio", "Tc/T", "{:6.3f}"), ("energy_before_impact", "E[J]", "{:7.1f}"),
-                ("min_ankle_height", "min zB", "{:7.3f}"),
-                ("toe_ahead_of_com", "xA-xG", "{:6.3f}"), ("theta_r_max", "thr max", "{:7.2f}")]
+#: (hop key, header with unit, format, factor to the unit of the header)
+_HOP_COLUMNS = [("index", "hop", "{:>3d}", None), ("period", "t_per[s]", "{:8.4f}", 1.0),
+                ("flight_fraction", "tF/tper[-]", "{:10.3f}", 1.0),
+                ("apex_height", "zAmax[m]", "{:8.3f}", 1.0),
+                ("mean_velocity", "v[m/s]", "{:7.3f}", 1.0), ("cmske", "Tc[J]", "{:8.2f}", 1.0),
+                ("cmske_ratio", "Tc/T[%]", "{:7.2f}", 100.0),
+                ("energy_before_impact", "E[J]", "{:8.1f}", 1.0),
+                ("min_ankle_height", "zBmin[m]", "{:8.3f}", 1.0),
+                ("toe_ahead_of_com", "xA-xG[m]", "{:8.3f}", 1.0),
+                ("theta_r_range", "thr_range[deg]", "{:14.2f}", 180.0 / math.pi)]
+
+
+def _cell(h: dict, key: str, fmt: str, factor) -> str:
+    v = h["theta_r_max"] - h["theta_r_min"] if key == "theta_r_range" else h[key]
+    v = v if factor is None else v * factor
+    return fmt.format(v)
 
 
 def add_parser(sub) -> None:
-    sp = sub.add_parser("simulate", help="hop from the default touchdown state; per-hop table")
+    sp = sub.add_parser("simulate", help="hop from the orbit's touchdown state (or --from-rest); "
+                                         "per-hop table")
     add_common(sp)
+    sp.add_argument("--from-rest", action="store_true",
+                    help="start from rest instead of the orbit: the standing configuration "
+                         "falling with E = E0 (the transient onto the orbit)")
     sp.add_argument("--hops", type=int, default=10, help="number of hops (default 10)")
     sp.add_argument("--out", metavar="DIR", help="write trajectory, hops.csv and run.json here")
     sp.add_argument("--format", choices=("csv", "npz"), default="csv",
@@ -28,16 +45,24 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..body import Leg
+    from ..api import implausible, start_state
     from ..hybrid.simulate import simulate
     p = params_from_args(args)
     if args.hops < 1:
         raise CliError(f"--hops: got {args.hops}; allowed: an integer >= 1")
     out = out_dir(args.out)
-    res = simulate(Leg(p), hops=args.hops)
+    st = start_state(p, args.case, start="rest" if args.from_rest else "orbit", progress=say)
+    say(f"simulate: {st.note}")
+    bar = HopBar(args.hops, "simulate")
+    try:
+        res = simulate(p, hops=args.hops, x0=st.state, progress=bar)
+    finally:
+        bar.close()
+    for msg in implausible(res):
+        say(f"hopleg simulate: warning: {msg}")
     hops = res.hops_as_dicts()
-    summary = dict(status=res.status.value, message=res.message, hops_completed=len(hops),
-                   hops=hops, parameters=params_to_dict(p))
+    summary = dict(status=res.status.value, message=res.message, start=st.source,
+                   hops_completed=len(hops), hops=hops, parameters=params_to_dict(p))
     if out is not None:
         try:
             out.mkdir(parents=True, exist_ok=True)
@@ -52,9 +77,10 @@ def run(args) -> int:
     if args.json:
         print(json.dumps(jsonable(summary), indent=2))
     else:
-        print(" ".join(h for _, h, _ in _HOP_COLUMNS))
+        print(" ".join(f"{h:>{len(fmt.format(0 if f is None else 0.0))}s}"
+                       for _, h, fmt, f in _HOP_COLUMNS))
         for h in hops:
-            print(" ".join(fmt.format(h[k]) for k, _, fmt in _HOP_COLUMNS))
+            print(" ".join(_cell(h, k, fmt, f) for k, _, fmt, f in _HOP_COLUMNS))
         print(f"status: {res.status.value}" + (f" ({res.message})" if res.message else ""))
         if out is not None:
             print(f"wrote {out}/trajectory.{args.format}, hops.csv, run.json")

@@ -16,7 +16,8 @@ def add_parser(sub) -> None:
                                       "velocity and indicators at each point")
     add_common(sp)
     sp.add_argument("--param", required=True, metavar="PATH",
-                    help="dotted parameter path, e.g. control.Kv or control.E0 (SI units)")
+                    help="dotted parameter path, e.g. control.Kv or control.E0 (SI units; "
+                         "angles as *_deg in degrees, e.g. springs.alpha12_deg)")
     sp.add_argument("--from", dest="lo", type=float, required=True, metavar="LO",
                     help="lower end of the range (the case's own value must be inside)")
     sp.add_argument("--to", dest="hi", type=float, required=True, metavar="HI",
@@ -30,13 +31,11 @@ def add_parser(sub) -> None:
 
 def check_range(p, opt: str, path: str, lo: float, hi: float, step: float,
                 names=("--from", "--to", "--step")) -> None:
-    from ..params import replace_path
-    from ..studies.continuation import get_path
+    from ..params import ParameterError, get_path, replace_path
     try:
         v0 = get_path(p, path)
-    except AttributeError:
-        raise CliError(f"{opt}: {path!r} is not a parameter path; allowed: a dotted "
-                       f"path such as control.Kv or control.E0") from None
+    except ParameterError as e:
+        raise CliError(f"{opt}: {e}") from None
     for name, v in zip(names, (lo, hi, step)):
         if not math.isfinite(v):
             raise CliError(f"{name}: got {v}; allowed: a finite number")

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
-from .common import CliError, add_common, params_from_args, write_atomic
+from .common import CliError, add_common, out_file, params_from_args, write_atomic
 
 __all__ = ["add_parser", "run"]
 
@@ -17,20 +16,9 @@ def add_parser(sub) -> None:
     sp.set_defaults(func=run)
 
 
-def _check_output(value: str) -> Path:
-    path = Path(value)
-    if path.is_dir():
-        raise CliError(f"-o: {value!r} is a directory; allowed: a file path such as "
-                       f"{str(path / 'hopleg.urdf')!r}")
-    if not path.parent.is_dir():
-        raise CliError(f"-o: the directory {str(path.parent)!r} of {value!r} does not exist; "
-                       f"allowed: a file in an existing directory")
-    return path
-
-
 def run(args) -> int:
     from ..body import urdf_from_body
-    path = None if args.output in (None, "-") else _check_output(args.output)
+    path = None if args.output in (None, "-") else out_file(args.output, "-o", "hopleg.urdf")
     p = params_from_args(args)
     text = urdf_from_body(p.body)
     if path is None:

@@ -13,11 +13,13 @@ from pathlib import Path
 
 from ..errors import InputError
 from ..hybrid.trajectory_io import load_trajectory
+from .common import out_file
 
 __all__ = ["add_parser", "build_parser", "main", "run", "studies_orbit_trajectory"]
 
 DESCRIPTION = """\
-Simulate the hopping leg and play it in the Meshcat viewer at the true time scale
+Simulate the hopping leg from the touchdown state of its periodic orbit (--from-rest: from
+the standing start, a transient) and play it in the Meshcat viewer at the true time scale
 (--speed scales it). Starts its own Meshcat server on 127.0.0.1 and prints the URL to open
 (or use a running server with --zmq-url). With --html FILE, writes instead ONE
 self-contained HTML file with the animation, which plays offline in any browser.
@@ -28,9 +30,13 @@ path, the phase (foot blue in flight, red in stance) and the impacts (red marks)
 
 def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--hops", type=int, default=None, metavar="N",
-                   help="simulate N hops from the default touchdown state (default 5); with "
-                        "--orbit: N periods from the orbit's touchdown state (default 3)")
+                   help="simulate N hops from the orbit's touchdown state (default 5); with "
+                        "--orbit: N periods of the orbit (default 3)")
     src = p.add_mutually_exclusive_group()
+    src.add_argument("--from-rest", action="store_true",
+                     help="simulate from rest instead: the standing configuration falling with "
+                          "E = E0 (the transient onto the orbit: the first flight of case A "
+                          "reaches 2 m)")
     src.add_argument("--orbit", action="store_true",
                      help="play the periodic orbit of the case (found as `hopleg orbit` "
                           "does: from the cached touchdown state, else by homotopy, which "
@@ -139,17 +145,9 @@ def main(args=None, *, orbit_trajectory=None, out=None, err=None) -> int:
 def _leg(args):
     """The Leg of --config, --case, --set and --urdf (as ``hopleg simulate`` reads them)."""
     from ..body.leg import Leg
-    from ..params import load_params, parse_value, replace_path
+    from .common import params_from_args
 
-    p = load_params(args.config)
-    if args.case:
-        p = p.case(args.case)
-    for item in getattr(args, "set", None) or []:
-        if "=" not in item:
-            raise _UsageError(f"--set {item!r}: expected path=value, e.g. control.Kv=0.3")
-        path, text = item.split("=", 1)
-        p = replace_path(p, path.strip(), parse_value(text.strip()))
-    return Leg(p, args.urdf)
+    return Leg(params_from_args(args), args.urdf)
 
 
 def _main(args, orbit_trajectory, out, err) -> int:
@@ -167,8 +165,8 @@ def _main(args, orbit_trajectory, out, err) -> int:
         f = getattr(args, opt)
         if f is not None and not Path(f).is_file():
             raise _UsageError(f"--{opt} {f}: no such file")
-    if args.html is not None and args.html.is_dir():
-        raise _UsageError(f"--html {args.html}: is a directory; allowed: a file path")
+    if args.html is not None:
+        out_file(args.html, "--html", "leg.html")
 
     vis = server = None
     try:
@@ -186,14 +184,25 @@ def _main(args, orbit_trajectory, out, err) -> int:
             traj = _orbit(leg, args, orbit_trajectory, err)
             print(f"periodic orbit of {what}", file=out)
         else:
+            from ..api import implausible, start_state
             from ..hybrid.simulate import simulate
 
-            res = simulate(leg, hops=hops)
+            st = start_state(leg.params, args.case,
+                             start="rest" if args.from_rest else "orbit",
+                             progress=lambda msg: print(msg, file=err, flush=True))
+            res = simulate(leg, hops=hops, x0=st.state)
             traj = res.trajectory
-            print(f"simulated {what}: {len(res.hops)} complete hop(s), "
+            start_label = "from rest" if st.source == "rest" else "from the orbit"
+            print(f"simulated {what} {st.note}: {len(res.hops)} complete hop(s), "
                   f"t = 0 .. {traj.t[-1]:.3f} s, status {res.status.value}"
                   + (f" ({res.message})" if res.message else ""), file=out, flush=True)
-        title = args.title or (f"hopleg: {what}" + (", periodic orbit" if args.orbit else ""))
+            for msg in implausible(res):
+                print(f"hopleg view: warning: {msg}", file=err, flush=True)
+        if args.orbit:
+            start_label = "periodic orbit"
+        elif args.trajectory is not None:
+            start_label = f"trajectory {args.trajectory.name}"
+        title = args.title or f"hopleg: {what}, {start_label}"
         if args.html is not None:
             path = export_html(traj, args.html, leg=leg, speed=args.speed,
                                fps=args.fps or 60.0, loop=True, title=title,

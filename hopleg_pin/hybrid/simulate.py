@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -125,10 +126,13 @@ class SimulationResult:
 
 def simulate(config: Params | Leg | str | Path | None = None, *, case: str | None = None,
              hops: int = 10, x0: np.ndarray | None = None, sample_dt: float = 1e-3,
-             t_max: float | None = None) -> SimulationResult:
+             t_max: float | None = None,
+             progress: Callable[[int, int], None] | None = None) -> SimulationResult:
     """Simulate ``hops`` hops from the pre-impact touchdown state ``x0`` (default:
-    :func:`default_touchdown_state`). ``config``: a Params, a Leg, a TOML path or None
-    (the paper); ``case`` applies a named case (A, B, C)."""
+    :func:`default_touchdown_state`, the standing start; :func:`hopleg_pin.simulate`
+    starts on the orbit instead). ``config``: a Params, a Leg, a TOML path or None (the
+    paper); ``case`` applies a named case (A, B, C); ``progress(done, hops)`` is called at
+    every touchdown."""
     leg = _leg(config, case)
     system = LegHybridSystem(leg)
     x0 = default_touchdown_state(leg) if x0 is None else np.asarray(x0, dtype=float)
@@ -145,6 +149,8 @@ def simulate(config: Params | Leg | str | Path | None = None, *, case: str | Non
     def stop(ev: EventRecord) -> bool:
         if ev.name == "touchdown":
             count[0] += 1
+            if progress is not None:
+                progress(count[0], hops)
         return count[0] >= hops
 
     if t_max is None:

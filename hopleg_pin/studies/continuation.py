@@ -14,17 +14,10 @@ from typing import Callable
 import numpy as np
 
 from ..analysis import ArclengthResult, pseudo_arclength
-from ..params import Params, replace_path
+from ..params import Params, get_path, replace_path
 from .orbit import SCALE, OrbitProblem, OrbitResult, find_orbit, unknowns_of
 
-__all__ = ["ContinuedOrbit", "continue_orbit", "get_path"]
-
-
-def get_path(p: Params, path: str) -> float:
-    obj = p
-    for part in path.split("."):
-        obj = getattr(obj, part)
-    return float(obj)
+__all__ = ["ContinuedOrbit", "continue_orbit"]
 
 
 @dataclass(frozen=True)

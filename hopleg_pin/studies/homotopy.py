@@ -35,7 +35,7 @@ import numpy as np
 from ..analysis import ShootingResult, ShootingStatus, continuation, newton_solve
 from ..body.leg import Leg
 from ..hybrid.simulate import default_touchdown_state, simulate
-from ..params import Params, replace_path
+from ..params import Params, get_path, replace_path
 from .cache import params_digest
 from .orbit import SCALE, OrbitProblem, OrbitResult, find_orbit, unknowns_of
 
@@ -84,8 +84,7 @@ def params_at(target: Params, stage: int, s: float,
     p = target
     for k, group in enumerate(start):
         for path, v0 in group:
-            sec, name = path.split(".")
-            v1 = getattr(getattr(target, sec), name)
+            v1 = get_path(target, path)
             w = 1.0 if k < stage else (s if k == stage else 0.0)
             p = replace_path(p, path, float(_interp(v0, v1, w)))
     return p
@@ -137,11 +136,18 @@ def _save_checkpoint(path: Path | None, target: Params, route: Route, stage: int
     tmp.replace(path)
 
 
-def start_guess(p: Params, hops: int, must_settle: bool = True) -> np.ndarray:
+def start_guess(p: Params, hops: int, must_settle: bool = True, *,
+                progress: Callable[[str], None] | None = None) -> np.ndarray:
     """The last touchdown state of ``hops`` hops simulated from the default touchdown
     (``must_settle``: all of them must complete, else a good-enough last hop will do)."""
     leg = Leg(p)
-    res = simulate(leg, hops=hops, x0=default_touchdown_state(leg), sample_dt=0.05)
+
+    def hop_done(k: int, n: int) -> None:
+        if progress is not None and k % max(1, n // 10) == 0:
+            progress(f"homotopy: start simulation, hop {k}/{n}")
+
+    res = simulate(leg, hops=hops, x0=default_touchdown_state(leg), sample_dt=0.05,
+                   progress=hop_done)
     if not res.hops or (must_settle and len(res.hops) < hops):
         raise RuntimeError(f"the start simulation ended after {len(res.hops)} of {hops} hops "
                            f"({res.status.value}: {res.message}); the route's start is not "
@@ -195,7 +201,8 @@ def homotopy_orbit(target: Params, *, route: Route = PPI_ROUTE,
             if guess is None:
                 say(f"homotopy: simulating {route.start_hops} hops at the start of route "
                     f"{route.name!r}")
-            g = start_guess(p0, route.start_hops, route.start_must_settle) if guess is None \
+            g = start_guess(p0, route.start_hops, route.start_must_settle,
+                            progress=say) if guess is None \
                 else np.asarray(guess, dtype=float)
         except RuntimeError as e:
             return HomotopyResult("no start", None, (), str(e))

@@ -53,9 +53,12 @@ def nearest_case(p: Params) -> str | None:
 
 def start_orbit(p: Params, case: str | None = None, *, from_scratch: bool = False,
                 check_fd: bool = False, analyse: bool = True, checkpoint: Path | None = None,
+                search: bool = True,
                 progress: Callable[[str], None] | None = None) -> StartResult:
     """The orbit at ``p`` found by the start policy above (``case``: the cache entry to try
-    when none matches ``p`` exactly; default the nearest case in K_v)."""
+    when none matches ``p`` exactly; default the nearest case in K_v). ``search=False``
+    stops after the cache (no ``first_orbit``): a quick start, FAILED when the cache
+    does not lead to an orbit."""
     say = progress or (lambda msg: None)
     if from_scratch:
         say("orbit: ignoring the cached guess (--from-scratch)")
@@ -71,6 +74,9 @@ def start_orbit(p: Params, case: str | None = None, *, from_scratch: bool = Fals
             say(f"orbit: Newton from the {route}: {res.status}; looking for the first orbit")
         else:
             say("orbit: no cached guess for these parameters")
+    if not search:
+        return StartResult(StartStatus.FAILED, None, "cache",
+                           "no orbit from the cached guesses", detail="not in the cache")
     from .homotopy import default_checkpoint, first_orbit
     ck = checkpoint if checkpoint is not None else default_checkpoint(p)
     say("orbit: looking for the first orbit (simulation, then homotopy)")

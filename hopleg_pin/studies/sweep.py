@@ -26,9 +26,8 @@ from typing import Callable
 import numpy as np
 
 from ..errors import InputError
-from ..params import Params, params_to_dict, replace_path
+from ..params import Params, get_path, params_to_dict, replace_path
 from .cache import params_digest
-from .continuation import get_path
 from .orbit import OrbitResult, find_orbit, orbit_indicators
 
 __all__ = ["SweepPoint", "SweepResult", "PointStore", "sweep", "crossings", "INDICATORS"]
