@@ -298,3 +298,77 @@ def test_replace_path_nested_body_value():
     p2 = replace_path(p, "body.mass", 80.0)
     assert p2.body.mass == 80.0 and p.body.mass == 73.0
     assert load_leg(p2).mass == pytest.approx(80.0, rel=1e-12)
+
+
+# --------------------------------------------------------------------------- dotted paths
+def _numeric_paths(obj, prefix=""):
+    """Every numeric leaf of a parameter set by its dotted TOML name (angles as *_deg)."""
+    for f in dataclasses.fields(obj):
+        if f.name in ("cases", "source"):
+            continue
+        v = getattr(obj, f.name)
+        name = f"{prefix}{f.name}_deg" if f.metadata.get("deg") else f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(v):
+            yield from _numeric_paths(v, name + ".")
+        elif isinstance(v, float):
+            yield name
+
+
+def test_get_path_reads_what_replace_path_writes():
+    """One reader and one writer: every numeric parameter, angles in degrees both ways."""
+    from hopleg_pin import get_path
+    p = load_params().case("A")
+    paths = list(_numeric_paths(p))
+    assert "springs.alpha12_deg" in paths and "body.foot.mass_fraction" in paths
+    for path in paths:
+        v = get_path(p, path)
+        if path.startswith("body."):
+            continue    # mass fractions must keep adding up to 1: checked below
+        new = v * 0.99 if v else 0.001    # inside every field's bounds
+        p2 = replace_path(p, path, new)
+        assert p2 != p and get_path(p2, path) == pytest.approx(new, rel=1e-14), path
+        assert replace_path(p2, path, v) == p, path
+    assert get_path(p, "springs.alpha12_deg") == pytest.approx(80.0, rel=1e-14)
+    assert get_path(p, "body.foot.mass_fraction") == p.body.foot.mass_fraction
+    assert get_path(replace_path(p, "body.mass", 80.0), "body.mass") == 80.0
+
+
+@pytest.mark.parametrize("path, parts", [
+    ("body.name", ("body.name", "not numeric", "str", "allowed", "control.Kv")),
+    ("readings.pi_a_wheel_spin", ("readings.pi_a_wheel_spin", "not numeric", "bool")),
+    ("readings.pi_a", ("readings.pi_a", "not numeric")),
+    ("body.foot", ("body.foot", "table", "body.foot.mass_fraction")),
+    ("springs.alpha12", ("springs.alpha12", "did you mean 'alpha12_deg'")),
+    ("springs.nope", ("springs.nope", "alpha12_deg", "kB")),
+    ("control.Kv.x", ("control.Kv.x", "value, not a table")),
+    ("source", ("source", "cannot be set")),
+])
+def test_get_path_refuses_what_is_not_a_number(path, parts):
+    from hopleg_pin import get_path
+    with pytest.raises(ParameterError) as ei:
+        get_path(load_params(), path)
+    for s in parts:
+        assert s in str(ei.value), (s, str(ei.value))
+
+
+def test_replace_paths_applies_a_mapping_in_toml_units():
+    from hopleg_pin import replace_paths
+    p = load_params()
+    p2 = replace_paths(p, {"control.Kv": 0.3, "springs.alpha12_deg": 85.0})
+    assert p2 == replace_path(replace_path(p, "control.Kv", 0.3), "springs.alpha12_deg", 85.0)
+    assert p2.springs.alpha12 == pytest.approx(math.radians(85.0))
+    assert replace_paths(p, None) is p and replace_paths(p, {}) == p
+    with pytest.raises(ParameterError, match="mapping"):
+        replace_paths(p, ["control.Kv=0.3"])
+
+
+@pytest.mark.parametrize("content", [b"\x00\x01\xff\xfe\x89PNG", "a = \"caf\xe9\"\n".encode(
+    "latin-1")], ids=["binary", "latin-1"])
+def test_non_utf8_file_names_the_file(tmp_path, content):
+    path = tmp_path / "weird.toml"
+    path.write_bytes(content)
+    with pytest.raises(ParameterError) as ei:
+        load_params(path)
+    msg = str(ei.value)
+    assert str(path) in msg and "UTF-8" in msg and "allowed" in msg
+    assert ei.value.__cause__ is None

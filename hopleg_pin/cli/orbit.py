@@ -6,7 +6,8 @@ import json
 import math
 from pathlib import Path
 
-from .common import add_common, jsonable, out_dir, params_from_args, say, write_atomic
+from .common import (CliError, add_common, jsonable, out_dir, params_from_args, say,
+                     write_atomic)
 
 __all__ = ["add_parser", "run", "orbit_summary"]
 
@@ -57,6 +58,11 @@ def run(args) -> int:
 
     p = params_from_args(args)
     out = out_dir(args.out)
+    if args.checkpoint:
+        out_dir(str(Path(args.checkpoint).parent), "--checkpoint")
+        if Path(args.checkpoint).is_dir():
+            raise CliError(f"--checkpoint: {args.checkpoint!r} is a directory; allowed: a "
+                           f"file path such as {str(Path(args.checkpoint) / 'homotopy.json')!r}")
     start = start_orbit(p, args.case, from_scratch=args.from_scratch, check_fd=args.check_fd,
                         checkpoint=Path(args.checkpoint) if args.checkpoint else None,
                         progress=say)
