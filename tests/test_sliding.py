@@ -15,11 +15,12 @@ from hopleg_pin.hybrid.leg_system import LegHybridSystem, is_stance
 
 @pytest.fixture(scope="module")
 def sticking_run():
-    # case A from the default touchdown with the wheel's spin in Pi_A: the first flight
-    # pumps E far above E0, and in the second stance the ankle sticks (before sliding was
-    # modelled this run ended there)
+    # case A from the standing start (start="rest"; hopleg_pin.simulate starts on the
+    # orbit by default) with the wheel's spin in Pi_A: the first flight pumps E far above
+    # E0, and in the second stance the ankle sticks (before sliding was modelled this run
+    # ended there)
     p = replace_path(load_params().case("A"), "readings.pi_a_wheel_spin", True)
-    res = simulate(p, hops=2)
+    res = simulate(p, hops=2, start="rest")
     stuck = [a for a in res.run.arcs if is_stance(a.mode) and 0 in a.mode[1:]]
     assert stuck, "this run is meant to stick"
     return res, stuck
