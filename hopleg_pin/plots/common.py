@@ -15,7 +15,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 __all__ = ["MissingExtra", "PlotError", "FigureFiles", "new_figure", "write_figure",
-           "INSTALL_HINT", "jsonable", "COLORS"]
+           "INSTALL_HINT", "jsonable", "COLORS", "axes_labels"]
 
 INSTALL_HINT = "pip install -e '.[plot]'"
 
@@ -108,6 +108,18 @@ def _csv_text(columns: Sequence[str], rows: Iterable[Sequence]) -> str:
     return buf.getvalue()
 
 
+def axes_labels(fig) -> list[dict]:
+    """Title and axis labels (with their units) of every axes of ``fig`` that has any."""
+    out = []
+    for ax in fig.axes:
+        d = dict(title=ax.get_title(), x=ax.get_xlabel(), y=ax.get_ylabel())
+        if hasattr(ax, "get_zlabel"):
+            d["z"] = ax.get_zlabel()
+        if any(d.values()):
+            out.append(d)
+    return out
+
+
 def write_figure(fig, out: Path, name: str, *, columns: Sequence[str], rows, meta: dict,
                  svg: bool = True) -> FigureFiles:
     """Write ``out/name.png`` (and ``.svg``), ``out/name.csv`` (``columns``, ``rows``) and
@@ -126,7 +138,7 @@ def write_figure(fig, out: Path, name: str, *, columns: Sequence[str], rows, met
         fig.savefig(buf, format="svg", metadata={"Date": None})
         svg_bytes = buf.getvalue()
     text = _csv_text(columns, rows)
-    meta = dict(figure=name, **meta, csv_columns=list(columns),
+    meta = dict(figure=name, **meta, csv_columns=list(columns), axes=axes_labels(fig),
                 files=sorted(p.name for p in files.values()))
     _atomic_bytes(files["csv"], text.encode())
     _atomic_bytes(files["png"], png)

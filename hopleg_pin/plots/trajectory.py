@@ -132,7 +132,7 @@ def trajectory_figure(out: Path, tr: TrajectoryData, *, name: str = "trajectory"
     axs[4].fill_between(t, 0, stance, step="post", color="0.5")
     axs[4].set_yticks([0, 1], ["flight", "stance"])
     axs[4].set_ylim(-0.1, 1.1)
-    axs[4].set_ylabel("phase")
+    axs[4].set_ylabel("phase [-]")
     axs[4].set_xlabel("t [s]")
     for ax in axs[:4]:
         for a, b in _stance_spans(t, tr.phase):

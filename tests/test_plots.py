@@ -1,0 +1,258 @@
+"""hopleg plot: every figure renders (not blank, axes with units, CSV and JSON beside it)
+from the stored studies in docs/studies or tiny stores made here; the figure data checked
+by physics where they carry any (the CMSKE is the kinetic energy the impact removes, the
+period closes on itself, the tilt of the tiptoe-CoM line follows the direction of hopping);
+a missing matplotlib is a one-line error naming the install command."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("matplotlib")
+
+from hopleg_pin.plots import make_figure  # noqa: E402
+from hopleg_pin.plots.studies import find_study, load_map, load_sweep  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+STUDIES = ROOT / "docs" / "studies"
+UNIT = re.compile(r"\[[^\]]+\]")
+
+
+# ------------------------------------------------------------------ helpers
+def _png_ok(path: Path) -> None:
+    from PIL import Image
+    img = np.asarray(Image.open(path).convert("RGB"), dtype=float)
+    assert img.shape[0] > 200 and img.shape[1] > 200
+    ink = np.any(img < 235, axis=2).mean()          # non-background (non-white) pixels
+    assert 0.03 < ink < 0.9, f"{path.name}: {ink:.3f} of the pixels are drawn"
+    assert img.std() > 20.0, f"{path.name}: pixel standard deviation {img.std():.1f}"
+
+
+def _rows(path: Path) -> tuple[list[str], list[dict]]:
+    with path.open(newline="") as fh:
+        r = csv.DictReader(fh)
+        rows = list(r)
+        return list(r.fieldnames), rows
+
+
+def _check_files(files, columns: set[str]) -> tuple[list[dict], dict]:
+    """PNG not blank, SVG present, CSV with ``columns``, JSON naming the figure, its source,
+    its CSV columns and axes whose every label carries a unit."""
+    _png_ok(files.png)
+    assert files.svg is not None and files.svg.stat().st_size > 1000
+    header, rows = _rows(files.csv)
+    assert columns <= set(header), columns - set(header)
+    assert rows
+    meta = json.loads(files.json.read_text())
+    assert meta["figure"] == files.name and meta["source"]
+    assert meta["csv_columns"] == header
+    assert {files.png.name, files.csv.name, files.json.name} <= set(meta["files"])
+    labelled = 0
+    for ax in meta["axes"]:
+        for key in ("x", "y", "z"):
+            text = ax.get(key, "")
+            if text:
+                assert UNIT.search(text), f"{files.name}: axis label {text!r} has no [unit]"
+                labelled += 1
+    assert labelled >= 2
+    return rows, meta
+
+
+@pytest.fixture(scope="module")
+def orbits():
+    """Periods of the cached orbits, solved once per case for the whole module."""
+    from hopleg_pin.plots.orbits import orbit_period
+    cache = {}
+
+    def get(case):
+        if case not in cache:
+            cache[case] = orbit_period(case)
+        return cache[case]
+    return get
+
+
+# ------------------------------------------------------------------ Figs. 4-6
+@pytest.mark.slow
+def test_fig4_three_cases_tilt_follows_direction(tmp_path, orbits):
+    from hopleg_pin.plots.fig_orbit import fig4
+    files = fig4(tmp_path, orbits=[orbits(c) for c in "ABC"])
+    rows, meta = _check_files(files, {"case", "t_s", "xA_m", "zA_m", "xG_m", "zG_m",
+                                      "theta_r_rad", "drawn_frame"})
+    # at G2F (t = 0) the tiptoe is on the ground; the line A -> G tilts forward for A,
+    # backward for C (the paper's statement), and the drawing has frames of each case
+    for case in "ABC":
+        mine = [r for r in rows if r["case"] == case]
+        assert float(mine[0]["t_s"]) == 0.0 and abs(float(mine[0]["zA_m"])) < 1e-9
+        assert sum(int(r["drawn_frame"]) for r in mine) >= 8
+    tilt = {c: meta["cases"][c]["tiptoe_com_tilt_at_g2f_deg"] for c in "ABC"}
+    assert tilt["A"] > 3.0 and tilt["C"] < -3.0 and abs(tilt["B"]) < abs(tilt["A"])
+
+
+def test_fig5_period_closes_and_impact_jumps(tmp_path, orbits):
+    from hopleg_pin.plots.fig_orbit import fig5
+    o = orbits("A")
+    files = fig5(tmp_path, orbit=o)
+    rows, meta = _check_files(files, {"t_s", "phase", "z_A_m", "theta_r_rad", "dz_A_m_per_s"})
+    q = np.array([[float(r[k]) for k in ("x_A_m", "z_A_m", "theta_1_rad", "theta_12_rad",
+                                         "theta_23_rad", "theta_r_rad")] for r in rows])
+    # relative periodic: the last sample (G2F again) is the first one moved by the advance
+    assert np.allclose(q[-1, 1:], q[0, 1:], atol=1e-6)
+    assert q[-1, 0] - q[0, 0] == pytest.approx(o.hop.mean_velocity * o.period, abs=1e-6)
+    jump = meta["f2g_velocity_jump"]
+    assert abs(jump["theta_r"]) < 1e-9          # no inertial coupling of the wheel
+    assert min(abs(jump[k]) for k in ("x_A", "z_A", "theta_1", "theta_12")) > 0.1
+
+
+def test_fig6_cmske_is_the_kinetic_energy_lost(tmp_path, orbits, system):
+    from hopleg_pin.plots.fig_orbit import fig6
+    o = orbits("A")
+    files = fig6(tmp_path, orbit=o)
+    rows, meta = _check_files(files, {"t_s", "T_J", "U_J", "E_J"})
+    # the drop of T across the impact is T_c of (18) at the touchdown state
+    assert meta["cmske_from_energy_drop"] == pytest.approx(o.hop.cmske, rel=1e-6)
+    # T + U of the figure is the energy the controller regulates
+    for i in (0, o.i_pre, o.i_post, len(o.t) - 1):
+        x = np.concatenate([o.q[i], o.v[i]])
+        assert float(rows[i]["E_J"]) == pytest.approx(system.energy(x), rel=1e-9)
+
+
+# ------------------------------------------------------------------ Figs. 7-10
+def test_fig7_from_docs_studies(tmp_path):
+    files = make_figure("fig7", tmp_path, source=STUDIES)
+    rows, meta = _check_files(files, {"Kv_m", "stable", "spectral_radius",
+                                      "mean_velocity_m_per_s"})
+    stored = json.loads((STUDIES / "kv_sweep_case_A.json").read_text())
+    assert meta["limits_from"] == "stability_boundaries"
+    assert [lim["value"] for lim in meta["limits"]] == pytest.approx(
+        stored["stability_boundaries"])
+    assert len(rows) == stored["points"]
+
+
+def _tiny_sweep_store(d: Path, bifurcations: list | None) -> Path:
+    """A sweep store (points.csv, result.json) with a few real orbits of the K_v sweep."""
+    header, rows = _rows(STUDIES / "kv_sweep_case_A.csv")
+    d.mkdir(parents=True)
+    keep = [r for r in rows if -1.0 <= float(r["value"]) <= -0.7 or 0.7 <= float(r["value"]) <= 0.85]
+    with (d / "points.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, header)
+        w.writeheader()
+        w.writerows(keep)
+    summary = json.loads((STUDIES / "kv_sweep_case_A.json").read_text())
+    if bifurcations is not None:
+        summary["bifurcations"] = bifurcations
+    (d / "result.json").write_text(json.dumps(summary))
+    return d
+
+
+def test_fig7_reads_located_bifurcations_from_a_sweep_store(tmp_path):
+    bif = [dict(value=-0.9031, type="period doubling", multipliers=[[-1.0, 0.0]]),
+           dict(value=0.7745, type="fold", multipliers=[[1.0, 0.0]])]
+    store = _tiny_sweep_store(tmp_path / "kv_sweep_case_A", bif)
+    files = make_figure("fig7", tmp_path / "out", source=tmp_path)
+    rows, meta = _check_files(files, {"Kv_m", "stable"})
+    assert meta["limits_from"] == "bifurcations"
+    assert [(lim["value"], lim["type"]) for lim in meta["limits"]] == \
+        [(-0.9031, "period doubling"), (0.7745, "fold")]
+    assert len(rows) == len(_rows(store / "points.csv")[1])
+    # the store directory itself works as --from too
+    assert load_sweep(store).limits[0].type == "period doubling"
+    assert find_study(store, "kv_sweep_case_A") == store
+
+
+def test_fig8_and_fig10_from_docs_studies(tmp_path):
+    f8 = make_figure("fig8", tmp_path, source=STUDIES)
+    rows, meta = _check_files(f8, {"kind", "E0_J", "Kv_m", "stable", "spectral_radius",
+                                   "min_ankle_height_m"})
+    assert meta["U_s"] == pytest.approx(490.4, abs=0.1)
+    assert set(meta["cases"]) == {"A", "B", "C"}
+    assert sum(r["kind"] == "orbit" for r in rows) == 287
+    f10 = make_figure("fig10", tmp_path, source=STUDIES)
+    rows, meta = _check_files(f10, {"E0_J", "toe_ahead_of_com_m", "mean_velocity_m_per_s",
+                                    "cmske_ratio"})
+    assert len(meta["levels_drawn"]) == 5
+    assert len({r["E0_J"] for r in rows}) == 5
+
+
+def test_fig8_from_a_map_store(tmp_path):
+    """The directory layout hopleg map --out writes (map.json, col_NNN/points.csv)."""
+    m = load_map(STUDIES / "map_E0_Kv")
+    summary = json.loads((STUDIES / "map_E0_Kv.json").read_text())
+    store = tmp_path / "map_E0_Kv"
+    keep = [k for k, (x, _) in enumerate(m.columns) if x in (700.0, 800.0, 900.0)]
+    cols = []
+    for j, k in enumerate(keep):
+        x, s = m.columns[k]
+        d = store / f"col_{j:03d}"
+        d.mkdir(parents=True)
+        with (d / "points.csv").open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(["value", "direction", "stable", "spectral_radius", *s.indicators])
+            for i in range(len(s)):
+                w.writerow([s.values[i], 0, int(s.stable[i]), s.radius[i],
+                            *(s.indicators[c][i] for c in s.indicators)])
+        cols.append(next(c for c in summary["columns"] if c["x"] == x))
+    (store / "map.json").write_text(json.dumps(dict(summary, columns=cols)))
+    files = make_figure("fig8", tmp_path / "out", source=tmp_path)
+    rows, meta = _check_files(files, {"E0_J", "Kv_m"})
+    assert [c["E0"] for c in meta["columns"]] == [700.0, 800.0, 900.0]
+
+
+def test_fig9_from_docs_studies(tmp_path):
+    files = make_figure("fig9", tmp_path, source=STUDIES)
+    rows, meta = _check_files(files, {"study", "E0_J", "apex_height_m", "cmske_ratio",
+                                      "period_s", "flight_fraction", "theta_r_range_deg"})
+    assert set(meta["studies"]) == {"A", "B"}
+    assert {r["study"] for r in rows} == {"from A", "from B"}
+
+
+def test_missing_study_is_a_one_line_error(tmp_path):
+    from hopleg_pin.plots import PlotError
+    with pytest.raises(PlotError, match="no study 'kv_sweep_case_A'"):
+        make_figure("fig7", tmp_path, source=tmp_path)
+    (tmp_path / "kv_sweep_case_A.csv").write_bytes(b"\xff\xfe\x00garbage")
+    with pytest.raises(PlotError, match="kv_sweep_case_A.csv"):
+        make_figure("fig7", tmp_path / "out", source=tmp_path)
+
+
+# ------------------------------------------------------------------ trajectory
+def test_trajectory_from_a_saved_file(tmp_path, orbits):
+    from hopleg_pin import simulate
+    from hopleg_pin.plots.trajectory import load_trajectory, trajectory_figure
+    o = orbits("A")
+    res = simulate(o.params, hops=1, x0=np.array(o.hop.touchdown_state))
+    res.trajectory.save(tmp_path / "trajectory.csv")
+    tr = load_trajectory(tmp_path)
+    assert len(tr.t) == len(res.trajectory.t)
+    files = trajectory_figure(tmp_path / "out", tr)
+    rows, meta = _check_files(files, {"t_s", "phase", "zA", "energy_J", "Fz_N"})
+    stance = [r for r in rows if r["phase"] == "stance"]
+    assert stance and all(r["Fz_N"] != "" for r in stance)
+    with pytest.raises(Exception, match="not a trajectory"):
+        (tmp_path / "bad.csv").write_text("a,b\n1,2\n")
+        load_trajectory(tmp_path / "bad.csv")
+
+
+# ------------------------------------------------------------------ the optional extra
+def test_missing_matplotlib_is_a_one_line_error(tmp_path):
+    code = ("import sys; sys.modules['matplotlib'] = None\n"
+            "from pathlib import Path\n"
+            "from hopleg_pin.plots import make_figure, MissingExtra\n"
+            "try:\n"
+            f"    make_figure('fig7', Path({str(tmp_path)!r}), source=Path({str(STUDIES)!r}))\n"
+            "except MissingExtra as e:\n"
+            "    print(e); sys.exit(3)\n")
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                       timeout=120)
+    assert r.returncode == 3, r.stderr
+    assert "pip install -e '.[plot]'" in r.stdout and len(r.stdout.strip().splitlines()) == 1
+    assert not list(tmp_path.iterdir())        # nothing half-written
