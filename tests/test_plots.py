@@ -48,14 +48,15 @@ def _check_files(files, columns: set[str]) -> tuple[list[dict], dict]:
     """PNG not blank, SVG present, CSV with ``columns``, JSON naming the figure, its source,
     its CSV columns and axes whose every label carries a unit."""
     _png_ok(files.png)
-    assert files.svg is not None and files.svg.stat().st_size > 1000
+    if files.svg is not None:
+        assert files.svg.read_bytes().lstrip().startswith((b"<?xml", b"<svg"))
     header, rows = _rows(files.csv)
     assert columns <= set(header), columns - set(header)
     assert rows
     meta = json.loads(files.json.read_text())
     assert meta["figure"] == files.name and meta["source"]
     assert meta["csv_columns"] == header
-    assert {files.png.name, files.csv.name, files.json.name} <= set(meta["files"])
+    assert sorted(p.name for p in files.paths()) == meta["files"]
     labelled = 0
     for ax in meta["axes"]:
         for key in ("x", "y", "z"):
@@ -84,7 +85,7 @@ def orbits():
 @pytest.mark.slow
 def test_fig4_three_cases_tilt_follows_direction(tmp_path, orbits):
     from hopleg_pin.plots.fig_orbit import fig4
-    files = fig4(tmp_path, orbits=[orbits(c) for c in "ABC"])
+    files = fig4(tmp_path, orbits=[orbits(c) for c in "ABC"], svg=False)
     rows, meta = _check_files(files, {"case", "t_s", "xA_m", "zA_m", "xG_m", "zG_m",
                                       "theta_r_rad", "drawn_frame"})
     # at G2F (t = 0) the tiptoe is on the ground; the line A -> G tilts forward for A,
@@ -100,7 +101,7 @@ def test_fig4_three_cases_tilt_follows_direction(tmp_path, orbits):
 def test_fig5_period_closes_and_impact_jumps(tmp_path, orbits):
     from hopleg_pin.plots.fig_orbit import fig5
     o = orbits("A")
-    files = fig5(tmp_path, orbit=o)
+    files = fig5(tmp_path, orbit=o, svg=False)
     rows, meta = _check_files(files, {"t_s", "phase", "z_A_m", "theta_r_rad", "dz_A_m_per_s"})
     q = np.array([[float(r[k]) for k in ("x_A_m", "z_A_m", "theta_1_rad", "theta_12_rad",
                                          "theta_23_rad", "theta_r_rad")] for r in rows])
@@ -115,7 +116,7 @@ def test_fig5_period_closes_and_impact_jumps(tmp_path, orbits):
 def test_fig6_cmske_is_the_kinetic_energy_lost(tmp_path, orbits, system):
     from hopleg_pin.plots.fig_orbit import fig6
     o = orbits("A")
-    files = fig6(tmp_path, orbit=o)
+    files = fig6(tmp_path, orbit=o, svg=False)
     rows, meta = _check_files(files, {"t_s", "T_J", "U_J", "E_J"})
     # the drop of T across the impact is T_c of (18) at the touchdown state
     assert meta["cmske_from_energy_drop"] == pytest.approx(o.hop.cmske, rel=1e-6)
@@ -128,6 +129,7 @@ def test_fig6_cmske_is_the_kinetic_energy_lost(tmp_path, orbits, system):
 # ------------------------------------------------------------------ Figs. 7-10
 def test_fig7_from_docs_studies(tmp_path):
     files = make_figure("fig7", tmp_path, source=STUDIES)
+    assert files.svg is not None and files.svg.is_file()
     rows, meta = _check_files(files, {"Kv_m", "stable", "spectral_radius",
                                       "mean_velocity_m_per_s"})
     stored = json.loads((STUDIES / "kv_sweep_case_A.json").read_text())
@@ -157,7 +159,7 @@ def test_fig7_reads_located_bifurcations_from_a_sweep_store(tmp_path):
     bif = [dict(value=-0.9031, type="period doubling", multipliers=[[-1.0, 0.0]]),
            dict(value=0.7745, type="fold", multipliers=[[1.0, 0.0]])]
     store = _tiny_sweep_store(tmp_path / "kv_sweep_case_A", bif)
-    files = make_figure("fig7", tmp_path / "out", source=tmp_path)
+    files = make_figure("fig7", tmp_path / "out", source=tmp_path, svg=False)
     rows, meta = _check_files(files, {"Kv_m", "stable"})
     assert meta["limits_from"] == "bifurcations"
     assert [(lim["value"], lim["type"]) for lim in meta["limits"]] == \
@@ -169,13 +171,13 @@ def test_fig7_reads_located_bifurcations_from_a_sweep_store(tmp_path):
 
 
 def test_fig8_and_fig10_from_docs_studies(tmp_path):
-    f8 = make_figure("fig8", tmp_path, source=STUDIES)
+    f8 = make_figure("fig8", tmp_path, source=STUDIES, svg=False)
     rows, meta = _check_files(f8, {"kind", "E0_J", "Kv_m", "stable", "spectral_radius",
                                    "min_ankle_height_m"})
     assert meta["U_s"] == pytest.approx(490.4, abs=0.1)
     assert set(meta["cases"]) == {"A", "B", "C"}
     assert sum(r["kind"] == "orbit" for r in rows) == 287
-    f10 = make_figure("fig10", tmp_path, source=STUDIES)
+    f10 = make_figure("fig10", tmp_path, source=STUDIES, svg=False)
     rows, meta = _check_files(f10, {"E0_J", "toe_ahead_of_com_m", "mean_velocity_m_per_s",
                                     "cmske_ratio"})
     assert len(meta["levels_drawn"]) == 5
@@ -201,13 +203,13 @@ def test_fig8_from_a_map_store(tmp_path):
                             *(s.indicators[c][i] for c in s.indicators)])
         cols.append(next(c for c in summary["columns"] if c["x"] == x))
     (store / "map.json").write_text(json.dumps(dict(summary, columns=cols)))
-    files = make_figure("fig8", tmp_path / "out", source=tmp_path)
+    files = make_figure("fig8", tmp_path / "out", source=tmp_path, svg=False)
     rows, meta = _check_files(files, {"E0_J", "Kv_m"})
     assert [c["E0"] for c in meta["columns"]] == [700.0, 800.0, 900.0]
 
 
 def test_fig9_from_docs_studies(tmp_path):
-    files = make_figure("fig9", tmp_path, source=STUDIES)
+    files = make_figure("fig9", tmp_path, source=STUDIES, svg=False)
     rows, meta = _check_files(files, {"study", "E0_J", "apex_height_m", "cmske_ratio",
                                       "period_s", "flight_fraction", "theta_r_range_deg"})
     assert set(meta["studies"]) == {"A", "B"}
@@ -224,35 +226,63 @@ def test_missing_study_is_a_one_line_error(tmp_path):
 
 
 # ------------------------------------------------------------------ trajectory
-def test_trajectory_from_a_saved_file(tmp_path, orbits):
+def test_trajectory_from_a_saved_file_and_simulated(tmp_path, orbits, capsys):
     from hopleg_pin import simulate
-    from hopleg_pin.plots.trajectory import load_trajectory, trajectory_figure
+    from hopleg_pin.cli import main
+    from hopleg_pin.plots.trajectory import load_trajectory
     o = orbits("A")
     res = simulate(o.params, hops=1, x0=np.array(o.hop.touchdown_state))
     res.trajectory.save(tmp_path / "trajectory.csv")
-    tr = load_trajectory(tmp_path)
-    assert len(tr.t) == len(res.trajectory.t)
-    files = trajectory_figure(tmp_path / "out", tr)
+    assert len(load_trajectory(tmp_path).t) == len(res.trajectory.t)
+    assert main(["plot", "trajectory", "--from", str(tmp_path), "--out",
+                 str(tmp_path / "out"), "--no-svg"]) == 0
+    files = _files(tmp_path / "out", "trajectory")
     rows, meta = _check_files(files, {"t_s", "phase", "zA", "energy_J", "Fz_N"})
     stance = [r for r in rows if r["phase"] == "stance"]
     assert stance and all(r["Fz_N"] != "" for r in stance)
-    with pytest.raises(Exception, match="not a trajectory"):
-        (tmp_path / "bad.csv").write_text("a,b\n1,2\n")
-        load_trajectory(tmp_path / "bad.csv")
+    assert len(rows) == len(res.trajectory.t)
+    # simulated by the command itself (simulate()'s default start)
+    assert main(["plot", "trajectory", "--case", "A", "--hops", "1", "--out",
+                 str(tmp_path / "sim"), "--no-svg"]) == 0
+    meta = json.loads((tmp_path / "sim" / "trajectory.json").read_text())
+    assert meta["E0"] == 1000.0 and meta["parameters"]["control"]["Kv"] == 0.4
+    (tmp_path / "bad.csv").write_text("a,b\n1,2\n")
+    assert main(["plot", "trajectory", "--from", str(tmp_path / "bad.csv"), "--out",
+                 str(tmp_path / "x")]) == 2
+    assert "not a trajectory" in capsys.readouterr().err
+
+
+def _files(d: Path, name: str):
+    from hopleg_pin.plots import FigureFiles
+    svg = d / f"{name}.svg"
+    return FigureFiles(name, d / f"{name}.png", d / f"{name}.csv", d / f"{name}.json",
+                       svg if svg.exists() else None)
+
+
+# ------------------------------------------------------------------ the command
+def test_cli_plot_from_stored_study(tmp_path, capsys):
+    from hopleg_pin.cli import main
+    assert main(["plot", "fig7", "--from", str(STUDIES), "--out", str(tmp_path), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out[0]["figure"] == "fig7" and len(out[0]["files"]) == 4
+    _check_files(_files(tmp_path, "fig7"), {"Kv_m"})
+    for argv, word in ((["fig7", "--set", "control.Kv=0.1"], "--set"),
+                       (["fig5", "--levels", "700"], "--levels"),
+                       (["fig7", "--from", str(tmp_path / "nothing")], "--from")):
+        assert main(["plot", *argv, "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and word in err
 
 
 # ------------------------------------------------------------------ the optional extra
 def test_missing_matplotlib_is_a_one_line_error(tmp_path):
     code = ("import sys; sys.modules['matplotlib'] = None\n"
-            "from pathlib import Path\n"
-            "from hopleg_pin.plots import make_figure, MissingExtra\n"
-            "try:\n"
-            f"    make_figure('fig7', Path({str(tmp_path)!r}), source=Path({str(STUDIES)!r}))\n"
-            "except MissingExtra as e:\n"
-            "    print(e); sys.exit(3)\n")
+            "from hopleg_pin.cli import main\n"
+            f"sys.exit(main(['plot', 'all', '--out', {str(tmp_path / 'figs')!r}]))\n")
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                        timeout=120)
-    assert r.returncode == 3, r.stderr
-    assert "pip install -e '.[plot]'" in r.stdout and len(r.stdout.strip().splitlines()) == 1
-    assert not list(tmp_path.iterdir())        # nothing half-written
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert "pip install -e '.[plot]'" in r.stderr
+    assert not (tmp_path / "figs").exists()        # failed before any work

@@ -29,10 +29,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Callable
 
-from .common import INSTALL_HINT, FigureFiles, MissingExtra, PlotError
+from .common import INSTALL_HINT, FigureFiles, MissingExtra, PlotError, require_matplotlib
 
 __all__ = ["FIGURES", "make_figure", "make_all", "FigureFiles", "MissingExtra", "PlotError",
-           "INSTALL_HINT", "STUDY_OF"]
+           "INSTALL_HINT", "STUDY_OF", "require_matplotlib"]
 
 FIGURES = ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10")
 
@@ -116,9 +116,10 @@ def make_figure(name: str, out: Path, *, source: Path | None = None,
     """Draw figure ``name`` (fig4 ... fig10) into ``out``. ``source``: a directory holding
     the stored study; without it the study is computed into ``store`` (default
     ``out/studies``)."""
-    from .fig_sweeps import DEFAULT_LEVELS
     if name not in FIGURES:
         raise PlotError(f"figure: {name!r} is not a figure; allowed: {', '.join(FIGURES)}, all")
+    require_matplotlib()
+    from .fig_sweeps import DEFAULT_LEVELS
     out = Path(out)
     ctx = _ctx or _Context(source, store if store is not None else out / "studies", progress)
     return _draw(name, out, ctx, svg, tuple(levels) if levels else DEFAULT_LEVELS)
@@ -128,6 +129,7 @@ def make_all(out: Path, *, source: Path | None = None, store: Path | None = None
              svg: bool = True, levels=None,
              progress: Callable[[str], None] | None = None) -> list[FigureFiles]:
     """All seven figures, sharing the orbits and studies they have in common."""
+    require_matplotlib()
     out = Path(out)
     ctx = _Context(source, store if store is not None else out / "studies", progress)
     return [make_figure(n, out, svg=svg, levels=levels, _ctx=ctx) for n in FIGURES]

@@ -14,8 +14,10 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from ..errors import InputError
+
 __all__ = ["MissingExtra", "PlotError", "FigureFiles", "new_figure", "write_figure",
-           "INSTALL_HINT", "jsonable", "COLORS", "axes_labels"]
+           "INSTALL_HINT", "jsonable", "COLORS", "axes_labels", "require_matplotlib"]
 
 INSTALL_HINT = "pip install -e '.[plot]'"
 
@@ -28,7 +30,7 @@ class MissingExtra(RuntimeError):
     """matplotlib (the ``plot`` extra) is not installed."""
 
 
-class PlotError(ValueError):
+class PlotError(InputError):
     """A figure cannot be drawn from what it was given (a missing or malformed study)."""
 
 
@@ -60,6 +62,11 @@ def _matplotlib():
                                 "axes.grid": True, "grid.alpha": 0.3,
                                 "svg.hashsalt": "hopleg", "svg.fonttype": "path"})
     return Figure, FigureCanvasAgg
+
+
+def require_matplotlib() -> None:
+    """Raise :class:`MissingExtra` now (before any long work) if matplotlib is missing."""
+    _matplotlib()
 
 
 def new_figure(width: float, height: float):

@@ -1,8 +1,9 @@
 """One period of a case's orbit, from lift-off (G2F) to the next lift-off, as the paper's
 Figs. 4-6 show it: flight, the F2G impact, stance.
 
-The orbit is converged by Newton from the cached touchdown state
-(``hopleg_pin/data/orbit_cache.json``; one variational period when the cache is exact), or
+The orbit is found by the commands' start policy (``studies/start.py``: Newton from the
+cached touchdown state of ``hopleg_pin/data/orbit_cache.json`` first, one variational
+period when the cache is exact), or
 taken from an ``orbit.json`` written by ``hopleg orbit --out``. One hop is simulated from
 its touchdown state; the G2F-to-G2F period is that hop's flight followed by its stance
 shifted by one period in time and by the hop's advance in x_A (a relative periodic orbit:
@@ -71,28 +72,25 @@ def _period_from_touchdown(params, x0: np.ndarray, case: str, hop, radius: float
                        hop if hop is not None else h, radius, stable, params, source)
 
 
-def orbit_period(case: str, params=None) -> OrbitPeriod:
-    """The orbit of ``case`` (A, B, C of the parameter set, default the paper's) from the
-    cached guess, converged and analysed, and one period of it."""
+def orbit_period(case: str, params=None, progress=None) -> OrbitPeriod:
+    """The orbit of ``case`` (A, B, C of the parameter set, default the paper's) found by
+    the commands' start policy (Newton from the cached touchdown state first), analysed,
+    and one period of it."""
     from ..params import load_params
-    from ..studies.cache import cached_guess
-    from ..studies.orbit import find_orbit
+    from ..studies.start import start_orbit
     base = params or load_params()
     if case not in base.cases:
         raise PlotError(f"case: {case!r} is not a case of the parameter set; allowed: "
                         f"{', '.join(base.cases)}")
     p = base.case(case)
-    hit = cached_guess(p, case)
-    if hit is None:
-        raise PlotError(f"case {case}: no cached orbit; allowed: a case of "
-                        f"hopleg_pin/data/orbit_cache.json")
-    res = find_orbit(p, hit[0])
-    if not res.converged:
-        raise PlotError(f"case {case}: Newton from the cached guess: {res.status}")
+    st = start_orbit(p, case, progress=progress)
+    if not st.converged:
+        raise PlotError(f"case {case}: no orbit found ({st.message})")
+    res = st.orbit
     return _period_from_touchdown(p, res.touchdown_state, case, res.hop,
                                   float(res.spectral_radius), bool(res.stable),
-                                  f"orbit of case {case} (Newton from the cached touchdown "
-                                  f"state, hopleg_pin/data/orbit_cache.json)")
+                                  f"orbit of case {case} (start policy: {st.route}; "
+                                  f"hopleg_pin/data/orbit_cache.json)")
 
 
 def orbit_period_from_file(path: Path) -> OrbitPeriod:

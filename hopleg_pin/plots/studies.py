@@ -262,13 +262,13 @@ def load_map(location: Path) -> MapData:
 
 
 # ------------------------------------------------------------------ computing
-def _start(params, case: str):
-    from ..studies.cache import cached_guess
-    hit = cached_guess(params, case)
-    if hit is None:
-        raise PlotError(f"case {case!r}: no cached orbit to start the study from; allowed: "
-                        f"a case of hopleg_pin/data/orbit_cache.json")
-    return hit[0]
+def _start(params, case: str, progress=None):
+    """The start orbit's touchdown state, by the commands' one start policy."""
+    from ..studies.start import start_orbit
+    st = start_orbit(params, case, analyse=False, progress=progress)
+    if not st.converged:
+        raise PlotError(f"case {case!r}: no orbit to start the study from ({st.message})")
+    return st.orbit.touchdown_state
 
 
 def compute_study(name: str, store: Path, *, params=None,
@@ -281,7 +281,7 @@ def compute_study(name: str, store: Path, *, params=None,
     p = (params or load_params()).case(spec["case"])
     d = Path(store) / name
     say = progress or (lambda m: None)
-    g = _start(p, spec["case"])
+    g = _start(p, spec["case"], say)
     if spec["kind"] == "sweep":
         ps = PointStore(d, p, spec["path"], *spec["grid"])
         res = sweep(p, spec["path"], *spec["grid"], g, store=ps,

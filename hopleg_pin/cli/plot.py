@@ -1,0 +1,109 @@
+"""``hopleg plot``: the paper's figures (and a simulation over time) as PNG + SVG, with the
+CSV each was drawn from and a JSON echoing its parameters and source."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from .common import CliError, add_common, interrupted, jsonable, out_dir, params_from_args, say
+
+__all__ = ["add_parser", "run"]
+
+NAMES = ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "trajectory", "all")
+
+
+def add_parser(sub) -> None:
+    sp = sub.add_parser(
+        "plot", help="the paper's figures (fig4 ... fig10, all) or a simulation over time "
+                     "(trajectory): PNG, SVG, the CSV drawn from, a JSON of the parameters",
+        description="Figs. 4-6 solve the orbits of A, B, C from the cached touchdown states "
+                    "(seconds). Figs. 7-10 are drawn from stored studies (--from DIR, e.g. "
+                    "docs/studies or the --out directories of hopleg sweep / map) or, "
+                    "without --from, computed into resumable stores under --store (hours for "
+                    "the map of Figs. 8 and 10; a rerun resumes). Needs the plot extra: "
+                    "pip install -e '.[plot]'.")
+    sp.add_argument("name", choices=NAMES, metavar="NAME",
+                    help=f"one of {', '.join(NAMES)}")
+    sp.add_argument("--out", required=True, metavar="DIR",
+                    help="write NAME.png, NAME.svg, NAME.csv and NAME.json here")
+    sp.add_argument("--from", dest="source", metavar="DIR",
+                    help="figures: a directory holding the stored studies (kv_sweep_case_A, "
+                         "e0_sweep_case_A, e0_sweep_case_B, map_E0_Kv as NAME.csv + NAME.json "
+                         "or NAME/ stores; an orbit.json there is used for Figs. 5-6); "
+                         "trajectory: a trajectory file or directory of hopleg simulate --out")
+    sp.add_argument("--store", metavar="DIR",
+                    help="where studies computed without --from are kept (default "
+                         "OUT/studies); rerunning resumes them")
+    sp.add_argument("--hops", type=int, default=10,
+                    help="trajectory: number of hops to simulate (default 10)")
+    sp.add_argument("--levels", type=float, nargs="+", metavar="E0",
+                    help="fig10: the E0 levels [J] (default 700 800 1000 1200 1400; the "
+                         "map's nearest columns are drawn)")
+    sp.add_argument("--no-svg", action="store_true", help="write the PNG only (no SVG)")
+    add_common(sp)
+    sp.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..plots import MissingExtra, make_all, make_figure, require_matplotlib
+    try:
+        require_matplotlib()
+    except MissingExtra as e:
+        raise CliError(str(e)) from None
+    out = out_dir(args.out)
+    source = Path(args.source) if args.source else None
+    if source is not None and not source.exists():
+        raise CliError(f"--from: {str(source)!r} does not exist; allowed: a directory of "
+                       f"stored studies (e.g. docs/studies) or, for trajectory, a file of "
+                       f"hopleg simulate --out")
+    if args.name != "trajectory":
+        for opt, val in (("--config", args.config), ("--case", args.case),
+                         ("--set", args.set)):
+            if val:
+                raise CliError(f"{opt}: applies to 'hopleg plot trajectory' only; the figures "
+                               f"use the paper's parameters (cases A, B, C) or those the "
+                               f"stored study echoes")
+    if args.levels is not None and args.name not in ("fig10", "all"):
+        raise CliError(f"--levels: applies to fig10 (and all) only, not {args.name}")
+    store = out_dir(args.store, "--store") if args.store else None
+    svg = not args.no_svg
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        if args.name == "trajectory":
+            files = [_trajectory(args, out, source, svg)]
+        elif args.name == "all":
+            files = make_all(out, source=source, store=store, svg=svg, levels=args.levels,
+                             progress=say)
+        else:
+            files = [make_figure(args.name, out, source=source, store=store, svg=svg,
+                                 levels=args.levels, progress=say)]
+    except KeyboardInterrupt:
+        return interrupted("plot", store or (out / "studies" if source is None else None),
+                           "the studies")
+    except OSError as e:
+        raise CliError(f"--out: cannot write into {str(out)!r} ({e.strerror})") from None
+    if args.json:
+        print(json.dumps(jsonable([dict(figure=f.name, files=[str(p) for p in f.paths()],
+                                        source=f.source) for f in files]), indent=2))
+    else:
+        for f in files:
+            print(f"{f.name}: wrote {', '.join(p.name for p in f.paths())} in {out}"
+                  f"   (from {f.source})")
+    return 0
+
+
+def _trajectory(args, out: Path, source: Path | None, svg: bool):
+    from ..plots.trajectory import load_trajectory, simulated_trajectory, trajectory_figure
+    if source is not None:
+        if args.config or args.case or args.set:
+            raise CliError("--from: a saved trajectory carries its own parameters; drop "
+                           "--config, --case and --set")
+        tr = load_trajectory(source)
+    else:
+        if args.hops < 1:
+            raise CliError(f"--hops: got {args.hops}; allowed: an integer >= 1")
+        p = params_from_args(args)
+        say(f"plot: simulating {args.hops} hops")
+        tr = simulated_trajectory(p, args.hops, args.case)
+    return trajectory_figure(out, tr, svg=svg)
