@@ -286,3 +286,19 @@ def test_missing_matplotlib_is_a_one_line_error(tmp_path):
     assert "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert "pip install -e '.[plot]'" in r.stderr
     assert not (tmp_path / "figs").exists()        # failed before any work
+
+
+def test_plots_layering_and_lazy_matplotlib():
+    """Nothing below plots imports it (only the CLI does), and importing it loads no
+    matplotlib until a figure is drawn."""
+    from test_layers import PKG, _imports
+    for path in PKG.rglob("*.py"):
+        if path.is_relative_to(PKG / "plots") or path.is_relative_to(PKG / "cli"):
+            continue
+        bad = [n for n in _imports(path) if n.startswith("hopleg_pin.plots")]
+        assert bad == [], f"{path.relative_to(PKG)} imports {bad}"
+    code = ("import sys, hopleg_pin.plots, hopleg_pin.plots.fig_orbit, hopleg_pin.plots.fig_map;"
+            " assert 'matplotlib' not in sys.modules, 'matplotlib imported eagerly'")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=60)
+    assert r.returncode == 0, r.stderr

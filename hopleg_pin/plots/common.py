@@ -111,7 +111,7 @@ def _csv_text(columns: Sequence[str], rows: Iterable[Sequence]) -> str:
     w.writerow(columns)
     for r in rows:
         w.writerow(["" if (isinstance(v, float) and not math.isfinite(v)) else
-                    (f"{v:.10g}" if isinstance(v, (float, np.floating)) else v) for v in r])
+                    (f"{v:.9g}" if isinstance(v, (float, np.floating)) else v) for v in r])
     return buf.getvalue()
 
 

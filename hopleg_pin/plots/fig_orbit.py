@@ -144,7 +144,7 @@ def fig4(out: Path, *, orbits=None, svg: bool = True) -> FigureFiles:
                          o.q[i, 5], int(i in fr)])
         meta_cases[case] = dict(_orbit_meta(o), tiptoe_com_tilt_at_g2f_deg=tilt,
                                 parameters=_params_meta(o.params))
-    fig.legend(handles, labels, loc="outside upper center", ncols=len(labels), fontsize=8)
+    fig.legend(handles, labels, loc="outside lower center", ncols=len(labels), fontsize=8)
     fig.suptitle("Fig. 4: stable hopping of A (forward), B (in place), C (backward) over one "
                  "period from lift-off (G2F)")
     cols = ["case", "t_s", "phase", "xA_m", "zA_m", "xB_m", "zB_m", "xC_m", "zC_m", "xD_m",

@@ -47,8 +47,25 @@ class OrbitPeriod:
         return float(self.t[self.i_pre])
 
 
+#: smallest time between kept samples [s]: the run's samples (a 1 ms grid plus every
+#: integrator step) thinned so that the figures' CSVs stay small; the phase boundaries
+#: (G2F, the samples either side of F2G, the end) are always kept
+SPACING = 2.5e-3
+
+
+def _thin(t: np.ndarray, always: set, spacing: float) -> np.ndarray:
+    """Indices of the samples kept: the ``always`` ones and, between them, each sample at
+    least ``spacing`` after the last kept one."""
+    keep, last = [], -np.inf
+    for i, ti in enumerate(t):
+        if i in always or ti - last >= spacing - 1e-12:
+            keep.append(i)
+            last = ti
+    return np.array(keep)
+
+
 def _period_from_touchdown(params, x0: np.ndarray, case: str, hop, radius: float,
-                           stable: bool, source: str) -> OrbitPeriod:
+                           stable: bool, source: str, spacing: float = SPACING) -> OrbitPeriod:
     from ..hybrid.simulate import simulate
     sim = simulate(params, hops=1, x0=x0)
     if sim.status.value != "completed" or not sim.hops:
@@ -68,6 +85,9 @@ def _period_from_touchdown(params, x0: np.ndarray, case: str, hop, radius: float
     v = np.vstack([tr.v[fl], tr.v[st]])
     phase = np.concatenate([tr.phase[fl], tr.phase[st]])
     i_pre = int(np.count_nonzero(fl)) - 1
+    keep = _thin(t, {0, i_pre, i_pre + 1, len(t) - 1}, spacing)
+    t, q, v, phase = t[keep], q[keep], v[keep], phase[keep]
+    i_pre = int(np.searchsorted(keep, i_pre))
     return OrbitPeriod(case, t, q, v, phase, i_pre, i_pre + 1, T, advance,
                        hop if hop is not None else h, radius, stable, params, source)
 
