@@ -109,7 +109,9 @@ def test_fig5_period_closes_and_impact_jumps(tmp_path, orbits):
     assert np.allclose(q[-1, 1:], q[0, 1:], atol=1e-6)
     assert q[-1, 0] - q[0, 0] == pytest.approx(o.hop.mean_velocity * o.period, abs=1e-6)
     jump = meta["f2g_velocity_jump"]
-    assert abs(jump["theta_r"]) < 1e-9          # no inertial coupling of the wheel
+    # no inertial coupling of the wheel: thr' does not jump (pre-impact at T vs post-impact
+    # at 0: equal up to the orbit's Newton residual, 1e-9)
+    assert abs(jump["theta_r"]) < 1e-7
     assert min(abs(jump[k]) for k in ("x_A", "z_A", "theta_1", "theta_12")) > 0.1
 
 

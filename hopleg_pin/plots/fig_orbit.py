@@ -246,7 +246,8 @@ def fig6(out: Path, *, orbit: OrbitPeriod | None = None, svg: bool = True) -> Fi
                     arrowprops=dict(arrowstyle="->", color="red", lw=1.6))
         ax.text(o.t_f2g - 0.012, 0.5 * (y[o.i_pre] + y[o.i_post]),
                 f"$T_c$ = {Tc:.1f} J\n({100 * Tc / T[o.i_pre]:.1f} % of T)", color="red",
-                ha="right", va="center", fontsize=8)
+                ha="right", va="center", fontsize=8,
+                bbox=dict(fc="white", ec="none", alpha=0.85, pad=1.0))
     axs[1].axhline(E0, color="tab:purple", ls="--", lw=0.9, label=f"E0 = {E0:g} J")
     for ax in axs:
         ax.legend(loc="best", fontsize=7)
