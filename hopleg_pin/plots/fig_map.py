@@ -119,7 +119,8 @@ def fig8(out: Path, smap: MapData, *, source: str = "", svg: bool = True) -> Fig
                                 zero_velocity=list(s.zero_velocity),
                                 feasibility_boundaries=list(s.feasibility_boundaries)))
     ax.axvline(Us, color="k", ls="-.", lw=1.0)
-    ax.axvline(1000.0, color="0.3", ls="--", lw=0.9)
+    e0_fig7 = p.case("A").control.E0 if "A" in p.cases else p.control.E0
+    ax.axvline(e0_fig7, color="0.3", ls="--", lw=0.9)
     for kv in (0.0, 0.4):
         ax.axhline(kv, color="0.3", ls="--", lw=0.7)
     cases = {}
@@ -147,7 +148,8 @@ def fig8(out: Path, smap: MapData, *, source: str = "", svg: bool = True) -> Fig
                Line2D([], [], color="tab:purple", marker="_", ms=9, mew=1.6, ls="",
                       label="column ends: no orbit found beyond"),
                Line2D([], [], color="k", ls="-.", label=f"E0 = U_s = {Us:.1f} J"),
-               Line2D([], [], color="0.3", ls="--", label="E0 = 1000 J (Fig. 7); K_v = 0, 0.4")]
+               Line2D([], [], color="0.3", ls="--",
+                      label=f"E0 = {e0_fig7:g} J (Fig. 7); K_v = 0, 0.4")]
     fig.legend(handles=handles, loc="outside right upper", fontsize=7.5)
     cols = ["kind", "E0_J", "Kv_m", "stable", "spectral_radius", "mean_velocity_m_per_s",
             "min_ankle_height_m"]

@@ -274,7 +274,7 @@ def _start(params, case: str, progress=None):
 def compute_study(name: str, store: Path, *, params=None,
                   progress: Callable[[str], None] | None = None):
     """Compute the default study ``name`` into ``store/name`` (resumable) and read it."""
-    from ..params import load_params, replace_path
+    from ..params import load_params
     from ..studies.stability_map import stability_map
     from ..studies.sweep import PointStore, sweep
     spec = STUDIES[name]
@@ -289,7 +289,6 @@ def compute_study(name: str, store: Path, *, params=None,
         ps.write_result(res, p)
         return load_sweep(d)
     (xp, xg), (yp, yg) = spec["x"], spec["y"]
-    replace_path(p, xp, xg[0])
     stability_map(p, xp, xg, yp, yg, g, out=d, progress=lambda m: say(f"{name}: {m}"))
     return load_map(d)
 
