@@ -158,18 +158,35 @@ def _tiny_sweep_store(d: Path, bifurcations: list | None) -> Path:
 
 
 def test_fig7_reads_located_bifurcations_from_a_sweep_store(tmp_path):
-    bif = [dict(value=-0.9031, type="period doubling", multipliers=[[-1.0, 0.0]]),
-           dict(value=0.7745, type="fold", multipliers=[[1.0, 0.0]])]
+    # the walker's format (analysis/bifurcation.py Bifurcation.to_dict)
+    bif = [dict(value=-0.9031, type="period_doubling", multipliers=[[-1.0, 0.0]],
+                bracket=[-0.95, -0.9], located=True),
+           dict(value=0.7745, type="fold", multipliers=[[1.0, 0.0]], located=False),
+           dict(value=0.8, type="event_change", multipliers=[], located=True)]
     store = _tiny_sweep_store(tmp_path / "kv_sweep_case_A", bif)
     files = make_figure("fig7", tmp_path / "out", source=tmp_path, svg=False)
     rows, meta = _check_files(files, {"Kv_m", "stable"})
     assert meta["limits_from"] == "bifurcations"
-    assert [(lim["value"], lim["type"]) for lim in meta["limits"]] == \
-        [(-0.9031, "period doubling"), (0.7745, "fold")]
+    assert [(lim["value"], lim["type"], lim["origin"], lim["changes_stability"])
+            for lim in meta["limits"]] == [(-0.9031, "period_doubling", "located", True),
+                                           (0.7745, "fold", "bracketed", True),
+                                           (0.8, "event_change", "located", False)]
     assert len(rows) == len(_rows(store / "points.csv")[1])
     # the store directory itself works as --from too
-    assert load_sweep(store).limits[0].type == "period doubling"
+    assert load_sweep(store).limits[0].type == "period_doubling"
     assert find_study(store, "kv_sweep_case_A") == store
+
+
+def test_branch_order_keeps_a_fold_in_one_curve():
+    from hopleg_pin.plots.studies import _branch_order
+    rows = [dict(value=v, direction=d) for v, d in
+            ((0.0, 0), (0.1, 1), (0.2, 1), (0.15, 1), (-0.1, -1), (-0.2, -1))]
+    assert [r["value"] for r in _branch_order(rows, "value")] == [-0.2, -0.1, 0.0, 0.1, 0.2,
+                                                                  0.15]
+    assert [r["value"] for r in _branch_order([dict(value="0.3"), dict(value="-1")],
+                                              "value")] == ["-1", "0.3"]
+    s = load_sweep(STUDIES / "kv_sweep_case_A")      # no fold: branch order is sorted
+    assert np.all(np.diff(s.values) > 0)
 
 
 def test_fig8_and_fig10_from_docs_studies(tmp_path):

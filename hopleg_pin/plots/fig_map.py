@@ -28,14 +28,17 @@ FORWARD, BACKWARD, FEASIBLE = "#a6d8f0", "#fbeaa0", "#e34a33"
 
 def _column_profile(s: SweepData, y: np.ndarray):
     """(radius, v, min z_B) of one column on the y grid, NaN outside its K_v range."""
-    ys = list(s.values)
-    r, v, z = list(s.radius), list(s.col("mean_velocity")), list(s.col("min_ankle_height"))
+    o = np.argsort(s.values, kind="stable")     # a branch folding in K_v: by value
+    xs = s.values[o]
+    ys = list(xs)
+    r, v, z = (list(a[o]) for a in (s.radius, s.col("mean_velocity"),
+                                     s.col("min_ankle_height")))
     for lim in s.limits:
-        if s.values[0] <= lim.value <= s.values[-1]:
+        if lim.changes_stability and xs[0] <= lim.value <= xs[-1]:
             ys.append(lim.value)
             r.append(1.0)
-            v.append(float(np.interp(lim.value, s.values, s.col("mean_velocity"))))
-            z.append(float(np.interp(lim.value, s.values, s.col("min_ankle_height"))))
+            v.append(float(np.interp(lim.value, xs, s.col("mean_velocity")[o])))
+            z.append(float(np.interp(lim.value, xs, s.col("min_ankle_height")[o])))
     o = np.argsort(ys, kind="stable")
     ys, r, v, z = (np.asarray(a, dtype=float)[o] for a in (ys, r, v, z))
     inside = (y >= ys[0]) & (y <= ys[-1])
@@ -55,8 +58,8 @@ def map_fields(smap: MapData, nx: int = 361, ny: int = 401):
         raise PlotError(f"fig8: the map {smap.source} has {len(cols)} column(s) with orbits; "
                         f"allowed: at least two")
     xs = np.array([c[0] for c in cols])
-    ylo = min(c[1].values[0] for c in cols)
-    yhi = max(c[1].values[-1] for c in cols)
+    ylo = min(c[1].values.min() for c in cols)
+    yhi = max(c[1].values.max() for c in cols)
     X = np.linspace(xs[0], xs[-1], nx)
     Y = np.linspace(ylo, yhi, ny)
     prof = [_column_profile(s, Y) for _, s in cols]
@@ -107,11 +110,11 @@ def fig8(out: Path, smap: MapData, *, source: str = "", svg: bool = True) -> Fig
         for i in range(len(s)):
             rows.append(["orbit", x, s.values[i], int(s.stable[i]), s.radius[i],
                          s.col("mean_velocity")[i], s.col("min_ankle_height")[i]])
-        for end, yv in (("down", s.values[0]), ("up", s.values[-1])):
+        for end, yv in (("down", s.values.min()), ("up", s.values.max())):
             why = str(s.ends.get(end, ""))
             if why and not why.startswith("reached"):
                 ax.plot(x, yv, "_", color="tab:purple", ms=9, mew=1.6)
-        for lim in s.limits:
+        for lim in (lim for lim in s.limits if lim.changes_stability):
             ax.plot(x, lim.value, "x", color="k", ms=6, mew=1.4)
             rows.append(["limit", x, lim.value, "", 1.0, "", ""])
         limits_meta.append(dict(E0=x, limits=[dict(value=lim.value, type=lim.type,

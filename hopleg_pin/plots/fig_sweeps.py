@@ -57,7 +57,9 @@ def stability_runs(x: np.ndarray, y: np.ndarray, stable: np.ndarray,
             xs.insert(0, bx)
             ys.insert(0, by)
         if i < len(x):
-            inside = [lim.value for lim in limits if x[i - 1] <= lim.value <= x[i]]
+            lo, hi = min(x[i - 1], x[i]), max(x[i - 1], x[i])
+            inside = [lim.value for lim in limits
+                      if lim.changes_stability and lo <= lim.value <= hi]
             bx = inside[0] if inside else 0.5 * (x[i - 1] + x[i])
             w = 0.0 if x[i] == x[i - 1] else (bx - x[i - 1]) / (x[i] - x[i - 1])
             by = y[i - 1] + w * (y[i] - y[i - 1])
@@ -94,12 +96,6 @@ def _runs_of(mask: np.ndarray) -> list[np.ndarray]:
     return out
 
 
-def _limit_label(lim: Limit) -> str:
-    if lim.origin == "located":
-        return f"{lim.type} at {lim.value:.4g}"
-    return f"radius = 1 at {lim.value:.4g} (interpolated)"
-
-
 def _sweep_rows(name: str, s: SweepData, extra: tuple[str, ...]):
     return [[name, s.values[i], int(s.stable[i]), s.radius[i], *(s.col(k)[i] for k in extra)]
             for i in range(len(s))]
@@ -107,6 +103,7 @@ def _sweep_rows(name: str, s: SweepData, extra: tuple[str, ...]):
 
 def _limits_meta(s: SweepData) -> list[dict]:
     return [dict(value=lim.value, type=lim.type, origin=lim.origin,
+                 changes_stability=lim.changes_stability,
                  multipliers=[[z.real, z.imag] for z in lim.multipliers]) for lim in s.limits]
 
 
@@ -123,18 +120,23 @@ def fig7(out: Path, sweep: SweepData, *, source: str = "", svg: bool = True) -> 
     _plot_runs(ax, x, v, st, sweep.limits, COLORS["A"], "v,")
     _plot_runs(axr, x, sweep.radius, st, sweep.limits, "0.25", "radius,", ms=2.5)
     axr.axhline(1.0, color="red", lw=0.9, ls=":", label="|multiplier| = 1")
-    for k, lim in enumerate(sweep.limits):
+    labelled = set()
+    for lim in sweep.limits:
+        c = "tab:red" if lim.changes_stability else "0.45"
+        kind = ("stability limits" if lim.changes_stability else "event changes") + \
+            (f" ({lim.origin})" if lim.from_bifurcations else " (radius = 1, interpolated)")
         for a in (ax, axr):
-            a.axvline(lim.value, color="tab:red", lw=0.9, ls=":",
-                      label=("stability limits" + (" (located)" if lim.origin == "located"
-                             else " (radius = 1, interpolated)")) if (k == 0 and a is ax)
-                      else None)
-        ax.annotate(f"{lim.value:.3f}" + (f"\n{lim.type}" if lim.origin == "located" else ""),
+            a.axvline(lim.value, color=c, lw=0.9, ls=":",
+                      label=kind if (a is ax and kind not in labelled) else None)
+        labelled.add(kind)
+        ax.annotate(f"{lim.value:.3f}" + (f"\n{lim.type}" if lim.from_bifurcations else ""),
                     xy=(lim.value, ax.get_ylim()[0]), xytext=(2, 4), textcoords="offset points",
-                    rotation=90, fontsize=7, color="tab:red", va="bottom")
+                    rotation=90, fontsize=7, color=c, va="bottom")
     kv0 = p.control.Kv if math.isnan(sweep.start_value) else sweep.start_value
     i0 = int(np.argmin(np.abs(x - kv0)))
-    ax.plot(x[i0], v[i0], "*", ms=13, color="k", zorder=5, label=f"start (K_v = {x[i0]:g} m)")
+    if abs(x[i0] - kv0) < 1e-9:
+        ax.plot(x[i0], v[i0], "*", ms=13, color="k", zorder=5,
+                label=f"start (K_v = {x[i0]:g} m)")
     for zv in sweep.zero_velocity:
         ax.plot(zv, 0.0, "D", color="k", ms=5, mfc="white", zorder=5,
                 label="v = 0" if zv == sweep.zero_velocity[0] else None)
@@ -155,7 +157,7 @@ def fig7(out: Path, sweep: SweepData, *, source: str = "", svg: bool = True) -> 
         title="v against K_v, stable and unstable parts, stability limits", paper="Fig. 7",
         source=source or sweep.source, swept=sweep.path, E0=p.control.E0,
         limits=_limits_meta(sweep), limits_from="bifurcations" if any(
-            lim.origin == "located" for lim in sweep.limits) else "stability_boundaries",
+            lim.from_bifurcations for lim in sweep.limits) else "stability_boundaries",
         zero_velocity=list(sweep.zero_velocity), ends=sweep.ends, parameters=sweep.parameters))
 
 

@@ -42,22 +42,36 @@ STUDIES = {
 }
 
 
+#: bifurcation types of the walker that do not change stability (drawn, but not as limits)
+NOT_STABILITY = frozenset({"event_change"})
+
+
 @dataclass(frozen=True)
 class Limit:
-    """A stability limit of a sweep: the parameter value, what happens there and how it was
-    found (``located``: by the walker's bifurcation search; ``interpolated``: radius = 1
-    between two points)."""
+    """A stability limit (or another located bifurcation) of a sweep: the parameter value,
+    what happens there and how it was found (``located`` / ``bracketed``: by the walker's
+    bifurcation search, from the sweep's ``bifurcations``; ``interpolated``: the spectral
+    radius interpolated to 1 between two points, from ``stability_boundaries``)."""
 
     value: float
     type: str
     origin: str
     multipliers: tuple = ()
 
+    @property
+    def from_bifurcations(self) -> bool:
+        return self.origin != "interpolated"
+
+    @property
+    def changes_stability(self) -> bool:
+        return self.type not in NOT_STABILITY
+
 
 @dataclass(frozen=True)
 class SweepData:
     """A one-parameter study: per orbit the parameter value, stability, spectral radius and
-    indicators (SI units; ``theta_r_range_deg`` in degrees), sorted by value."""
+    indicators (SI units; ``theta_r_range_deg`` in degrees), in branch order (see
+    :func:`_branch_order`; sorted by value when the branch does not fold)."""
 
     path: str
     values: np.ndarray
@@ -103,8 +117,8 @@ def limits_of(summary: dict) -> tuple[Limit, ...]:
         for b in bif:
             try:
                 out.append(Limit(float(b["value"]), str(b.get("type", "bifurcation")),
-                                 "located", tuple(_multiplier(m) for m in
-                                                  b.get("multipliers") or ())))
+                                 "located" if b.get("located", True) else "bracketed",
+                                 tuple(_multiplier(m) for m in b.get("multipliers") or ())))
             except (KeyError, TypeError, ValueError):
                 raise PlotError(f"bifurcations: entry {b!r} has no numeric 'value'; allowed: "
                                 f"{{'value': float, 'type': str, 'multipliers': list}}") \
@@ -158,8 +172,8 @@ def _sweep_from_rows(rows: list[dict], value_key: str, summary: dict, source: st
                         f"written by hopleg sweep (columns value, stable, spectral_radius, "
                         f"{', '.join(INDICATORS)})")
     try:
-        rows = [r for r in rows if r.get(value_key) not in (None, "")]
-        rows.sort(key=lambda r: float(r[value_key]))
+        rows = _branch_order([r for r in rows if r.get(value_key) not in (None, "")],
+                             value_key)
         values = np.array([float(r[value_key]) for r in rows])
         stable = np.array([bool(int(float(r["stable"]))) for r in rows])
         radius = np.array([float(r["spectral_radius"]) for r in rows])
@@ -180,6 +194,20 @@ def _sweep_from_rows(rows: list[dict], value_key: str, summary: dict, source: st
                      float(summary.get("start_value", math.nan)) if summary else math.nan,
                      source, summary.get("parameters", {}) if summary else {},
                      summary.get("ends", {}) if summary else {})
+
+
+def _branch_order(rows: list[dict], value_key: str) -> list[dict]:
+    """Rows along the branch: with a ``direction`` column (+1 up, -1 down, 0 the start; each
+    direction in walk order, as a sweep store appends them) the down walk reversed, the
+    start, the up walk, so that a branch folding back in the parameter stays one curve;
+    without it, sorted by the parameter value."""
+    if rows and "direction" in rows[0] and all(r.get("direction") not in (None, "")
+                                               for r in rows):
+        d = [int(float(r["direction"])) for r in rows]
+        down = [r for r, k in zip(rows, d) if k < 0]
+        return down[::-1] + [r for r, k in zip(rows, d) if k == 0] + \
+            [r for r, k in zip(rows, d) if k > 0]
+    return sorted(rows, key=lambda r: float(r[value_key]))
 
 
 def find_study(directory: Path, name: str) -> Path | None:
