@@ -321,3 +321,15 @@ def test_plots_layering_and_lazy_matplotlib():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        env=dict(os.environ, PYTHONPATH=str(ROOT)), timeout=60)
     assert r.returncode == 0, r.stderr
+
+
+def test_all_checks_every_study_before_drawing(tmp_path):
+    from hopleg_pin.plots import PlotError, make_all
+    src = tmp_path / "src"
+    src.mkdir()
+    for ext in ("csv", "json"):     # only Fig. 7's study: Fig. 8's is missing
+        (src / f"kv_sweep_case_A.{ext}").write_bytes((STUDIES / f"kv_sweep_case_A.{ext}")
+                                                     .read_bytes())
+    with pytest.raises(PlotError, match="map_E0_Kv.*needed by fig8"):
+        make_all(tmp_path / "out", source=src)
+    assert not (tmp_path / "out").exists()

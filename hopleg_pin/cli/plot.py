@@ -69,7 +69,6 @@ def run(args) -> int:
     store = out_dir(args.store, "--store") if args.store else None
     svg = not args.no_svg
     try:
-        out.mkdir(parents=True, exist_ok=True)
         if args.name == "trajectory":
             files = [_trajectory(args, out, source, svg)]
         elif args.name == "all":

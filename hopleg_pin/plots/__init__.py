@@ -41,6 +41,24 @@ STUDY_OF = {"fig7": ("kv_sweep_case_A",), "fig8": ("map_E0_Kv",),
             "fig9": ("e0_sweep_case_A", "e0_sweep_case_B"), "fig10": ("map_E0_Kv",)}
 
 
+#: what computing each default study costs (2 cores, measured for docs/studies)
+_COST = {"kv_sweep_case_A": "about 9 min", "e0_sweep_case_A": "a few minutes",
+         "e0_sweep_case_B": "a few minutes", "map_E0_Kv": "about 1.5 h of CPU"}
+
+
+def _check_sources(names, source) -> None:
+    """With a source, every study the figures need must be there (checked before drawing)."""
+    if source is None:
+        return
+    from .studies import find_study
+    for fig in names:
+        for study in STUDY_OF.get(fig, ()):
+            if find_study(Path(source), study) is None:
+                raise PlotError(f"--from {source}: no study {study!r} there (needed by "
+                                f"{fig}); allowed: a directory holding {study}.csv (+ .json) "
+                                f"or {study}/ (a hopleg sweep/map --out store)")
+
+
 class _Context:
     """Orbits and studies loaded once for several figures of one run."""
 
@@ -73,8 +91,12 @@ class _Context:
     def study(self, name: str):
         if name not in self._studies:
             from .studies import get_study
-            self.say(f"plot: study {name} " + (f"from {self.source}" if self.source is not None
-                                               else f"computed into {self.store}"))
+            if self.source is not None:
+                self.say(f"plot: study {name} from {self.source}")
+            else:
+                self.say(f"plot: no --from: computing the study {name} into {self.store} "
+                         f"(resumable; {_COST.get(name, '')}; the shipped copies are drawn "
+                         f"by --from docs/studies)")
             self._studies[name] = get_study(name, self.source, self.store, progress=self.say)
         return self._studies[name]
 
@@ -130,6 +152,7 @@ def make_all(out: Path, *, source: Path | None = None, store: Path | None = None
              progress: Callable[[str], None] | None = None) -> list[FigureFiles]:
     """All seven figures, sharing the orbits and studies they have in common."""
     require_matplotlib()
+    _check_sources(FIGURES, source)
     out = Path(out)
     ctx = _Context(source, store if store is not None else out / "studies", progress)
     return [make_figure(n, out, svg=svg, levels=levels, _ctx=ctx) for n in FIGURES]
