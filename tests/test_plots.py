@@ -2,7 +2,8 @@
 from the stored studies in docs/studies or tiny stores made here; the figure data checked
 by physics where they carry any (the CMSKE is the kinetic energy the impact removes, the
 period closes on itself, the tilt of the tiptoe-CoM line follows the direction of hopping);
-a missing matplotlib is a one-line error naming the install command."""
+a missing matplotlib is a one-line error naming the install command. matplotlib is in the
+``test`` extra, so these tests run (and fail without it) in CI."""
 
 from __future__ import annotations
 
@@ -17,10 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("matplotlib")
-
-from hopleg_pin.plots import make_figure  # noqa: E402
-from hopleg_pin.plots.studies import find_study, load_map, load_sweep  # noqa: E402
+from hopleg_pin.plots import make_figure
+from hopleg_pin.plots.studies import find_study, load_map, load_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 STUDIES = ROOT / "docs" / "studies"
@@ -126,6 +125,23 @@ def test_fig6_cmske_is_the_kinetic_energy_lost(tmp_path, orbits, system):
     for i in (0, o.i_pre, o.i_post, len(o.t) - 1):
         x = np.concatenate([o.q[i], o.v[i]])
         assert float(rows[i]["E_J"]) == pytest.approx(system.energy(x), rel=1e-9)
+
+
+def test_fig5_from_an_orbit_json(tmp_path, orbits):
+    """--from a directory holding the orbit.json of hopleg orbit --out."""
+    from hopleg_pin.params import params_to_dict
+    o = orbits("A")
+    (tmp_path / "orbit.json").write_text(json.dumps(dict(
+        converged=True, stable=o.stable, spectral_radius=o.spectral_radius,
+        touchdown_state=list(o.hop.touchdown_state), parameters=params_to_dict(o.params))))
+    files = make_figure("fig5", tmp_path / "out", source=tmp_path, svg=False)
+    rows, meta = _check_files(files, {"t_s", "z_A_m"})
+    assert meta["source"].endswith("orbit.json")
+    assert meta["period"] == pytest.approx(o.period, rel=1e-9)
+    (tmp_path / "orbit.json").write_text(json.dumps(dict(converged=False)))
+    from hopleg_pin.plots import PlotError
+    with pytest.raises(PlotError, match="orbit.json"):
+        make_figure("fig5", tmp_path / "out2", source=tmp_path, svg=False)
 
 
 # ------------------------------------------------------------------ Figs. 7-10

@@ -73,8 +73,8 @@ class _Context:
         """The orbit of ``case`` from the cached touchdown state."""
         if case not in self._orbits:
             from .orbits import orbit_period
-            self.say(f"plot: orbit of case {case} from the cached touchdown state")
-            self._orbits[case] = orbit_period(case)
+            self.say(f"plot: orbit of case {case}")
+            self._orbits[case] = orbit_period(case, progress=self.say)
         return self._orbits[case]
 
     def orbit_a(self):

@@ -50,6 +50,10 @@ def _frames(o: OrbitPeriod, n_flight: int = 8, n_stance: int = 4) -> list[int]:
     return sorted(set(fl + st))
 
 
+def _name(o: OrbitPeriod) -> str:
+    return f"case {o.case}" if o.case in ("A", "B", "C") else o.case
+
+
 def _params_meta(p) -> dict:
     from ..params import params_to_dict
     return params_to_dict(p)
@@ -177,7 +181,7 @@ def fig5(out: Path, *, orbit: OrbitPeriod | None = None, svg: bool = True) -> Fi
     ax3.set_xlabel(r"$z_\mathrm{A}$ [m]")
     ax3.set_ylabel(r"$\theta_r$ [rad]")
     ax3.set_zlabel(r"$\dot z_\mathrm{A}$ [m/s]")
-    ax3.set_title(f"(a) orbit of A in ($z_A$, $\\theta_r$, $\\dot z_A$)")
+    ax3.set_title(f"(a) in ($z_A$, $\\theta_r$, $\\dot z_A$)")
     ax3.legend(loc="upper left", fontsize=7)
     for k, (name, unit) in enumerate(_COORDS):
         ax = fig.add_subplot(gs[k // 3, 1 + k % 3])
@@ -193,7 +197,7 @@ def fig5(out: Path, *, orbit: OrbitPeriod | None = None, svg: bool = True) -> Fi
         if k == 0:
             ax.set_title("(b) phase planes (x_A: not periodic,\nthe orbit is relative)",
                          fontsize=8)
-    fig.suptitle(f"Fig. 5: relative periodic orbit of case A (blue flight, orange stance, "
+    fig.suptitle(f"Fig. 5: relative periodic orbit of {_name(o)} (blue flight, orange stance, "
                  f"squares: G2F green, F2G red, dotted: the impact map)")
     names = [n for n, _ in _COORDS]
     cols = ["t_s", "phase", *(f"{n}_{u}" for n, u in _COORDS),
@@ -251,7 +255,7 @@ def fig6(out: Path, *, orbit: OrbitPeriod | None = None, svg: bool = True) -> Fi
     axs[1].axhline(E0, color="tab:purple", ls="--", lw=0.9, label=f"E0 = {E0:g} J")
     for ax in axs:
         ax.legend(loc="best", fontsize=7)
-    fig.suptitle("Fig. 6: energy over one period of case A; the CMSKE $T_c$ is lost at F2G "
+    fig.suptitle(f"Fig. 6: energy over one period of {_name(o)}; the CMSKE $T_c$ is lost at F2G "
                  "and restored in stance")
     cols = ["t_s", "phase", "T_J", "U_J", "E_J"]
     rows = [[t[i], o.phase[i], T[i], U[i], E[i]] for i in range(len(t))]

@@ -133,5 +133,5 @@ def orbit_period_from_file(path: Path) -> OrbitPeriod:
         raise PlotError(f"{f}: holds no converged orbit; allowed: the orbit.json of a "
                         f"converged hopleg orbit --out")
     radius = d.get("spectral_radius", math.nan)
-    return _period_from_touchdown(params, x0, "orbit", None, float(radius),
+    return _period_from_touchdown(params, x0, f"the orbit of {f}", None, float(radius),
                                   bool(d.get("stable")), str(f))
