@@ -10,6 +10,9 @@ from .common import CliError, add_common, interrupted, jsonable, out_dir, params
 
 __all__ = ["add_parser", "run"]
 
+#: the studies committed with the repository (absent from a non-editable install)
+SHIPPED_STUDIES = Path(__file__).resolve().parents[2] / "docs" / "studies"
+
 NAMES = ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "trajectory", "all")
 
 
@@ -18,10 +21,11 @@ def add_parser(sub) -> None:
         "plot", help="the paper's figures (fig4 ... fig10, all) or a simulation over time "
                      "(trajectory): PNG, SVG, the CSV drawn from, a JSON of the parameters",
         description="Figs. 4-6 solve the orbits of A, B, C from the cached touchdown states "
-                    "(seconds). Figs. 7-10 are drawn from stored studies (--from DIR, e.g. "
-                    "docs/studies or the --out directories of hopleg sweep / map) or, "
-                    "without --from, computed into resumable stores under --store (hours for "
-                    "the map of Figs. 8 and 10; a rerun resumes). Needs the plot extra: "
+                    "(seconds). Figs. 7-10 are drawn from stored studies: --from DIR (e.g. "
+                    "the --out directories of hopleg sweep / map), by default the studies "
+                    "shipped in the repository's docs/studies; with --compute they are "
+                    "computed anew into resumable stores under --store (the map of Figs. 8 "
+                    "and 10 is the long one; a rerun resumes). Needs the plot extra: "
                     "pip install -e '.[plot]'.")
     sp.add_argument("name", choices=NAMES, metavar="NAME",
                     help=f"one of {', '.join(NAMES)}")
@@ -32,6 +36,9 @@ def add_parser(sub) -> None:
                          "e0_sweep_case_A, e0_sweep_case_B, map_E0_Kv as NAME.csv + NAME.json "
                          "or NAME/ stores; an orbit.json there is used for Figs. 5-6); "
                          "trajectory: a trajectory file or directory of hopleg simulate --out")
+    sp.add_argument("--compute", action="store_true",
+                    help="compute the studies of Figs. 7-10 instead of drawing them from the "
+                         "shipped docs/studies (when no --from is given)")
     sp.add_argument("--store", metavar="DIR",
                     help="where studies computed without --from are kept (default "
                          "OUT/studies); rerunning resumes them")
@@ -66,6 +73,13 @@ def run(args) -> int:
                                f"stored study echoes")
     if args.levels is not None and args.name not in ("fig10", "all"):
         raise CliError(f"--levels: applies to fig10 (and all) only, not {args.name}")
+    if args.compute and source is not None:
+        raise CliError("--compute: computes the studies; drop --from DIR to use it")
+    if source is None and not args.compute and args.name != "trajectory" \
+            and SHIPPED_STUDIES.is_dir():
+        source = SHIPPED_STUDIES
+        say(f"plot: drawing from the shipped studies in {source} (--compute to compute "
+            f"them anew)")
     store = out_dir(args.store, "--store") if args.store else None
     svg = not args.no_svg
     try:
