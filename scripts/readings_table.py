@@ -63,7 +63,7 @@ def one(reading: str, case: str, routes, say, b_orbit=None) -> dict:
     if cached:
         res = find_orbit(p, np.array(cached[0]["touchdown_state"]), check_fd=True)
         how = "cached guess"
-        status = res.status
+        status = res.status.value
     else:
         h = first_orbit(p, routes=routes, progress=say)
         how = "+".join(r.name for r in routes)
@@ -75,7 +75,7 @@ def one(reading: str, case: str, routes, say, b_orbit=None) -> dict:
             else:
                 h = dataclasses.replace(h, message=f"{h.message}; K_v from B: {kv.status}")
         res = h.orbit
-        status = h.status if h.status != "converged" else res.status
+        status = h.status if h.status != "converged" else res.status.value
         if h.status == "converged":
             res = find_orbit(p, res.touchdown_state, check_fd=True)
         else:

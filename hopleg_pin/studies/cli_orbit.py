@@ -32,7 +32,7 @@ def add_parser(sub) -> None:
 def orbit_summary(res, params) -> dict:
     from ..params import params_to_dict
     from .orbit import orbit_indicators
-    out = dict(status=res.status, converged=res.converged, stable=res.stable,
+    out = dict(status=res.status.value, converged=res.converged, stable=res.stable,
                residual_norm=res.residual_norm, iterations=res.iterations,
                touchdown_state=[float(v) for v in res.touchdown_state],
                parameters=params_to_dict(params))
@@ -77,7 +77,7 @@ def cmd_orbit(args) -> int:
             f"{'' if exact else ' of a nearby case'}")
         res = find_orbit(p, guess, check_fd=args.check_fd)
         if not res.converged:
-            say(f"orbit: Newton from the cached guess: {res.status}; trying the homotopy")
+            say(f"orbit: Newton from the cached guess: {res.status.value}; trying the homotopy")
             res = None
     if res is None:
         say("orbit: no cached guess; looking for the first orbit (simulation, then homotopy)")

@@ -174,7 +174,7 @@ def orbit_indicators(h: Hop) -> dict:
 class OrbitResult:
     """A shooting solve and, if converged, the orbit's stability and indicators."""
 
-    status: str
+    status: ShootingStatus                 # str-valued enum: .value is the JSON string
     converged: bool
     residual_norm: float
     iterations: int
@@ -211,7 +211,7 @@ def find_orbit(params: Params | Leg, guess: np.ndarray, *, tol: float = 1e-9,
                                        tol=tol, max_iter=max_iter)
     converged = sol.status == ShootingStatus.CONVERGED
     x0 = state_of(sol.u)
-    res = OrbitResult(status=sol.status.value, converged=converged,
+    res = OrbitResult(status=sol.status, converged=converged,
                       residual_norm=float(sol.residual_norm), iterations=sol.iterations,
                       touchdown_state=x0, message=sol.message, trace=tuple(sol.trace),
                       params=prob.params)
