@@ -1,12 +1,10 @@
 """The leg as a Pinocchio model, seen in the paper's coordinates.
 
 Paper coordinates (MODEL_NOTES): ``q = [xA, zA, th1, th12, th23, thr]`` with thr the absolute
-wheel angle. Pinocchio coordinates are the joint angles of the URDF chain
-``[x_A, z_A, foot, ankle, knee, hip]``. The two are related by a constant affine map
-
-    q_pin = T q + c,   v_pin = T v,   H = T^T H_pin T,   Q = T^T tau_pin,
-
-so every quantity here is computed by Pinocchio and returned in paper coordinates.
+wheel angle; the map to Pinocchio's joint coordinates is body/coords.py (q_pin = T q + c).
+Every quantity here is computed by Pinocchio and returned in paper coordinates; the energy,
+Pi_A and the springs are the objects of body/energy.py, body/momentum.py and body/springs.py
+(each beside its gradient), which the hybrid system uses too.
 """
 
 from __future__ import annotations
@@ -19,24 +17,13 @@ import pinocchio as pin
 from scipy.optimize import brentq
 
 from ..params import Params, load_params
+from .coords import C_PIN, GAMMA_Q, NQ, T_INV, T_PIN, from_pin, to_pin  # noqa: F401 (re-export)
+from .energy import Energy
+from .momentum import TiptoeMomentum
+from .springs import JointSprings
 from .urdf import JOINT_NAMES, POINT_FRAMES, urdf_from_body
 
 __all__ = ["Leg", "load_leg", "T_PIN", "C_PIN", "GAMMA_Q"]
-
-# q_pin = T q + c (see body/urdf.py for the link frames this follows from)
-T_PIN = np.array([
-    [1, 0, 0, 0, 0, 0],     # x_A
-    [0, 1, 0, 0, 0, 0],     # z_A
-    [0, 0, -1, 0, 0, 0],    # foot   = -th1            (psi1 = pi + foot = pi - th1)
-    [0, 0, 0, 1, 0, 0],     # ankle  = th12            (psi2 = th12 - th1)
-    [0, 0, 0, 0, 1, 0],     # knee   = th23 - pi       (psi3 = th12 + th23 - th1 - pi)
-    [0, 0, 1, -1, -1, 1],   # hip    = thr - psi3      (wheel relative to thigh)
-], dtype=float)
-C_PIN = np.array([0.0, 0.0, 0.0, 0.0, -math.pi, math.pi])
-T_INV = np.linalg.inv(T_PIN)
-#: gradient of the contact constraint gamma = [xA, zA] in paper coordinates (constant)
-GAMMA_Q = np.eye(2, 6)
-
 
 class Leg:
     """A leg model: constant Pinocchio model plus its parameters; no per-call state is kept
@@ -60,6 +47,9 @@ class Leg:
         self.kB, self.kC = params.kB, params.kC
         self.alpha12, self.alpha23 = params.springs.alpha12, params.springs.alpha23
         self.springs_in_energy = params.readings.energy_includes_springs
+        self.springs = JointSprings.of(params)
+        self.energy_model = Energy(self.model, self.data, self.springs, self.springs_in_energy)
+        self._momenta: dict[tuple[bool, bool], TiptoeMomentum] = {}
 
     def _check_structure(self) -> None:
         names = tuple(self.model.names[1:])
@@ -72,17 +62,8 @@ class Leg:
                                  f"{POINT_FRAMES}")
 
     # ---------------------------------------------------------------- coordinate maps
-    @staticmethod
-    def to_pin(q: np.ndarray, v: np.ndarray | None = None):
-        """Paper -> Pinocchio coordinates."""
-        qp = T_PIN @ q + C_PIN
-        return qp if v is None else (qp, T_PIN @ v)
-
-    @staticmethod
-    def from_pin(qp: np.ndarray, vp: np.ndarray | None = None):
-        """Pinocchio -> paper coordinates."""
-        q = T_INV @ (qp - C_PIN)
-        return q if vp is None else (q, T_INV @ vp)
+    to_pin = staticmethod(to_pin)
+    from_pin = staticmethod(from_pin)
 
     # ---------------------------------------------------------------- dynamics terms
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
@@ -97,11 +78,9 @@ class Leg:
         return T_PIN.T @ pin.nonLinearEffects(self.model, self.data, qp, vp)
 
     def spring_torques(self, q: np.ndarray) -> np.ndarray:
-        """Generalized spring forces (2) in paper coordinates [N m]."""
-        Q = np.zeros(6)
-        Q[3] = -self.kB * (q[3] - self.alpha12)
-        Q[4] = -self.kC * (q[4] - self.alpha23)
-        return Q
+        """Generalized spring forces (2) in paper coordinates [N m] (the ankle and knee rows
+        of T are unit vectors: the joint torques are the generalized forces)."""
+        return self.springs.torques(q)
 
     # ---------------------------------------------------------------- energy
     def gravity_energy(self, q: np.ndarray) -> float:
@@ -110,7 +89,7 @@ class Leg:
 
     def spring_energy(self, q: np.ndarray) -> float:
         """Energy stored in the two torsional springs [J]."""
-        return 0.5 * (self.kB * (q[3] - self.alpha12) ** 2 + self.kC * (q[4] - self.alpha23) ** 2)
+        return self.springs.energy(q)
 
     def potential_energy(self, q: np.ndarray) -> float:
         """U: gravity, plus the springs unless the reading leaves them out [J]."""
@@ -123,8 +102,8 @@ class Leg:
         return float(pin.computeKineticEnergy(self.model, self.data, qp, vp))
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> float:
-        """E = T + U, the energy the ground controller regulates [J]."""
-        return self.kinetic_energy(q, v) + self.potential_energy(q)
+        """E = T + U, the energy the ground controller regulates [J] (body/energy.py)."""
+        return self.energy_model.value(np.concatenate([q, v]))
 
     # ---------------------------------------------------------------- kinematics
     def com(self, q: np.ndarray) -> np.ndarray:
@@ -158,22 +137,15 @@ class Leg:
         ``pi_a_wheel_spin`` reading false (or ``wheel_spin=False``) the wheel's own spin
         J_r th_r' is left out: Pi_A is then dT/d(th1'), the generalized momentum of th1.
         """
-        if relative is None:
-            relative = self.params.readings.pi_a == "relative"
-        if wheel_spin is None:
-            wheel_spin = self.params.readings.pi_a_wheel_spin
-        qp, vp = self.to_pin(q, v)
-        hg = pin.computeCentroidalMomentum(self.model, self.data, qp, vp)
-        c = self.data.com[0]
-        r = np.array([c[0] - q[0], c[2] - q[1]])          # G - A in (x, z)
-        px, pz = hg.linear[0], hg.linear[2]
-        if relative:
-            px, pz = px - self.mass * v[0], pz - self.mass * v[1]
-        Ly = hg.angular[1] + r[1] * px - r[0] * pz          # y component of (G-A) x p
-        if not wheel_spin:
-            # the wheel turns by th_r about -y, so its spin adds -J_r th_r' to L_y
-            Ly += self.params.body.wheel.inertia * v[5]
-        return self.params.readings.pi_a_sign * float(Ly)
+        r = self.params.readings
+        key = (r.pi_a == "relative" if relative is None else bool(relative),
+               r.pi_a_wheel_spin if wheel_spin is None else bool(wheel_spin))
+        m = self._momenta.get(key)
+        if m is None:
+            m = TiptoeMomentum.of(self.model, self.data, self.params, relative=key[0],
+                                  wheel_spin=key[1])
+            self._momenta[key] = m
+        return m.pi_a(np.concatenate([q, v]))
 
     # ---------------------------------------------------------------- configurations
     def standing_configuration(self) -> np.ndarray:

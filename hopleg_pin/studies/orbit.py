@@ -115,13 +115,14 @@ class OrbitProblem:
         G0 = self.impact_jacobian(x0)
         x0p = s.impact(x0)
         key = s.stance_after_impact(x0)
-        S0 = saltation_matrix(s.flight_rhs(x0), s.mode(key).rhs(x0p), G0, E_ZA)
+        S0 = saltation_matrix(s.flight_rhs(x0), s.mode(key).rhs(x0p), G0, s.section_normal(x0))
         inner = HybridRun(run.status, run.arcs, run.events[:-1])
         M_inner = monodromy_from_run(inner)  # from just after the first impact to T-
         M = M_inner @ S0
         last = run.events[-1]
         f_end = s.flight_rhs(last.x_minus)
-        DP = poincare_jacobian(M_inner @ G0, f_end, E_ZA)[np.ix_(UNKNOWNS, UNKNOWNS)]
+        DP = poincare_jacobian(M_inner @ G0, f_end, s.section_normal(last.x_minus))[
+            np.ix_(UNKNOWNS, UNKNOWNS)]
         self._last = (np.array(u, dtype=float), M, DP, run)
         return M, DP, run
 

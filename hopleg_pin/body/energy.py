@@ -1,0 +1,79 @@
+"""The energy E = T + U the ground law (7)-(8) regulates, beside its gradient.
+
+T includes the wheel's spin; U is gravity (zero at z = 0) plus, by the reading
+``energy_includes_springs``, the spring energy. :meth:`Energy.value` and
+:meth:`Energy.value_and_gradient` are the calc / calcDiff pair: the sum that makes E out
+of its parts is written once (:meth:`Energy._total`); the parts come from Pinocchio.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .coords import K_PIN, NQ, state_to_pin
+from .springs import JointSprings
+
+__all__ = ["Energy"]
+
+_ZERO6 = np.zeros(6)
+
+
+class Energy:
+    """E(x) and dE/dx in paper coordinates for one model (its own gravity-free copy for
+    dT/dq; ``data`` is the caller's workspace)."""
+
+    def __init__(self, model: pin.Model, data: pin.Data, springs: JointSprings,
+                 springs_in_energy: bool):
+        self.model, self.data = model, data
+        self.springs = springs
+        self.springs_in_energy = bool(springs_in_energy)
+        # gravity-free copy: its RNEA derivative at (q, 0, w) is exactly d(M(q) w)/dq
+        self.model0 = pin.Model(model)
+        self.model0.gravity = pin.Motion.Zero()
+        self.data0 = self.model0.createData()
+        mass = float(sum(I.mass for I in model.inertias))
+        self.mgrav = mass * np.array(model.gravity.linear, dtype=float)
+        self._z_gravity = self.mgrav[0] == 0.0 and self.mgrav[1] == 0.0
+        self._mgz = float(self.mgrav[2])
+        self._dEp = np.empty(2 * NQ)
+
+    def _total(self, kinetic: float, gravity: float, x: np.ndarray) -> float:
+        """E = T + U_gravity (+ the springs by reading)."""
+        E = kinetic + gravity
+        if self.springs_in_energy:
+            E += self.springs.energy(x)
+        return E
+
+    def value(self, x: np.ndarray, qp: np.ndarray | None = None,
+              vp: np.ndarray | None = None) -> float:
+        """E at x [J] (qp, vp: x in Pinocchio coordinates, if the caller has them)."""
+        if qp is None:
+            qp, vp = state_to_pin(x)
+        return self._total(pin.computeKineticEnergy(self.model, self.data, qp, vp),
+                           pin.computePotentialEnergy(self.model, self.data, qp), x)
+
+    def value_and_gradient(self, x: np.ndarray, qp: np.ndarray | None = None,
+                           vp: np.ndarray | None = None) -> tuple[float, np.ndarray]:
+        """(E, dE/dx (12,)). dT/dv_pin = M v_pin, dT/dq_pin = 1/2 v^T d(M v)/dq from the RNEA
+        derivative of the gravity-free model at (q, 0, v/2); dU/dq_pin = -m g^T J_com."""
+        if qp is None:
+            qp, vp = state_to_pin(x)
+        vh = 0.5 * vp
+        dMv_dq = pin.computeRNEADerivatives(self.model0, self.data0, qp, _ZERO6, vh)[0]
+        dEp = self._dEp
+        Mv = dEp[NQ:]
+        np.dot(self.data0.M, vp, out=Mv)
+        Jc = pin.jacobianCenterOfMass(self.model, self.data, qp, False)
+        c = self.data.com[0]
+        if self._z_gravity:
+            dEp[:NQ] = vp.dot(dMv_dq) - self._mgz * Jc[2]
+            U = -self._mgz * float(c[2])
+        else:
+            dEp[:NQ] = vp.dot(dMv_dq) - self.mgrav.dot(Jc)
+            U = -float(self.mgrav.dot(c))
+        E = self._total(float(vh.dot(Mv)), U, x)
+        dE = dEp.dot(K_PIN)
+        if self.springs_in_energy:
+            dE += self.springs.energy_gradient(x)
+        return E, dE

@@ -1,0 +1,121 @@
+"""Pi_A, the angular momentum of the whole leg about the tiptoe A, and the CoM signals the
+flight hip law (5)-(6) measures, each beside its gradient.
+
+    Pi_A = s (L_G + r_z p_x - r_x p_z + J_spin th_r'),   r = G - A,
+
+with ``L_G`` the angular momentum about the CoM (y component), ``p`` the linear momentum
+(``pi_a = 'relative'``: minus m v_A, the momentum seen from the moving tiptoe), ``s`` the
+``pi_a_sign`` reading, and ``J_spin = J_r`` when the ``pi_a_wheel_spin`` reading leaves the
+wheel's own spin out (it turns by th_r about -y, so its spin adds -J_r th_r' to L_y; without
+it Pi_A is dT/d(th1'), the generalized momentum of th1). The formula is :func:`_pi_a`;
+:meth:`TiptoeMomentum.signals` (calc) and :meth:`TiptoeMomentum.signals_jacobian` (calcDiff)
+take its inputs from Pinocchio's centroidal momentum and its derivatives.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .coords import DXA, DZA, DTHR, NX, T_PIN, XA, ZA, state_to_pin
+
+__all__ = ["TiptoeMomentum"]
+
+_ZERO6 = np.zeros(6)
+
+
+def _pi_a(sign, Lg, px, pz, rx, rz, spin):
+    """Pi_A from L_G, the (absolute or relative) linear momentum, r = G - A and the spin."""
+    return sign * (Lg + rz * px - rx * pz + spin)
+
+
+class TiptoeMomentum:
+    """(x_G, x_G', Pi_A) and their gradients for one model and one reading of Pi_A."""
+
+    def __init__(self, model: pin.Model, data: pin.Data, *, relative: bool, sign: float,
+                 wheel_spin: bool, wheel_inertia: float):
+        self.model, self.data = model, data
+        self.m = float(sum(I.mass for I in model.inertias))
+        self.relative = bool(relative)
+        self.sign = float(sign)
+        # J_r when Pi_A leaves out the wheel's spin (which contributes -J_r th_r' to L_y)
+        self.spin_removed = 0.0 if wheel_spin else float(wheel_inertia)
+        self._S = np.empty((12, 6))       # [dh_G/dq_pin; A_g]
+        self._W = np.zeros((6, 12))       # coefficients of the rows of S
+
+    @classmethod
+    def of(cls, model, data, params, *, relative=None, wheel_spin=None) -> "TiptoeMomentum":
+        r = params.readings
+        return cls(model, data,
+                   relative=(r.pi_a == "relative") if relative is None else relative,
+                   sign=r.pi_a_sign,
+                   wheel_spin=r.pi_a_wheel_spin if wheel_spin is None else wheel_spin,
+                   wheel_inertia=params.body.wheel.inertia)
+
+    def _pi_inputs(self, x, px, pz, cx, cz):
+        m = self.m if self.relative else 0.0
+        return (px - m * x[DXA], pz - m * x[DZA], cx - x[XA], cz - x[ZA],
+                self.spin_removed * x[DTHR])
+
+    def signals(self, x: np.ndarray, qp=None, vp=None) -> tuple[float, float, float]:
+        """(x_G [m], x_G' [m/s], Pi_A [kg m^2/s]) at x."""
+        if qp is None:
+            qp, vp = state_to_pin(x)
+        hg = pin.computeCentroidalMomentum(self.model, self.data, qp, vp)
+        cx, _, cz = self.data.com[0].tolist()
+        px, _, pz = hg.linear.tolist()
+        Lg = hg.angular.tolist()[1]
+        pxr, pzr, rx, rz, spin = self._pi_inputs(x.tolist(), px, pz, cx, cz)
+        return cx, px / self.m, _pi_a(self.sign, Lg, pxr, pzr, rx, rz, spin)
+
+    def pi_a(self, x: np.ndarray) -> float:
+        """Pi_A at x [kg m^2/s]."""
+        return self.signals(x)[2]
+
+    def signals_jacobian(self, x: np.ndarray, qp=None, vp=None):
+        """((x_G, x_G', Pi_A), G) with G (3 x 12) their gradients in paper coordinates.
+
+        h_G = A_g v_pin, dh_G/dq_pin from computeCentroidalDynamicsDerivatives, the CoM
+        Jacobian A_g[:3] / m; each gradient is a combination of the rows of
+        S = [dh_G/dq_pin; A_g] (times T) plus the terms in which A's own coordinates enter.
+        """
+        if qp is None:
+            qp, vp = state_to_pin(x)
+        m = self.m
+        dh_dq = pin.computeCentroidalDynamicsDerivatives(self.model, self.data, qp, vp,
+                                                         _ZERO6)[0]
+        Ag = self.data.Ag
+        px, _, pz, _, Lg, _ = Ag.dot(vp).tolist()
+        cx, _, cz = self.data.com[0].tolist()
+        xl = x.tolist()
+        pxr, pzr, rx, rz, spin = self._pi_inputs(xl, px, pz, cx, cz)
+        sg = self.sign
+        Pi = _pi_a(sg, Lg, pxr, pzr, rx, rz, spin)
+        S = self._S
+        S[:6] = dh_dq
+        S[6:] = Ag
+        W = self._W               # rows: xG/q, xG/v, xG'/q, xG'/v, Pi/q, Pi/v
+        W[0, 6] = 1.0 / m
+        W[2, 0] = 1.0 / m
+        W[3, 6] = 1.0 / m
+        W[4, 0] = sg * rz
+        W[4, 2] = -sg * rx
+        W[4, 4] = sg
+        W[4, 6] = -sg * pzr / m
+        W[4, 8] = sg * pxr / m
+        W[5, 6] = sg * rz
+        W[5, 8] = -sg * rx
+        W[5, 10] = sg
+        G = W.dot(S).dot(T_PIN).reshape(3, NX)
+        mr = m if self.relative else 0.0
+        g = G[2]
+        g[XA] += sg * pzr
+        g[ZA] -= sg * pxr
+        g[DXA] -= sg * mr * rz
+        g[DZA] += sg * mr * rx
+        g[DTHR] += sg * self.spin_removed
+        return (cx, px / m, Pi), G
+
+    def pi_a_gradient(self, x: np.ndarray) -> np.ndarray:
+        """d Pi_A / dx (12,)."""
+        return self.signals_jacobian(x)[1][2].copy()

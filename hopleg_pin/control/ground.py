@@ -1,0 +1,88 @@
+"""The ground laws (7)-(9), value and Jacobian side by side.
+
+- (7)-(8) energy: M_B = -P_E (E - E0) s12, M_C = -P_E (E - E0) s23 with the sign state
+  (s12, s23) = (sgn th12', sgn th23') of the stance mode (explicit discrete state, switched
+  by events, never evaluated from the velocity): power -P_E (E - E0)(|th12'| + |th23'|)
+  drives E toward E0. Reading ``energy_law = 'extension_only'``: act only while the joint
+  extends (th12' > 0, th23' < 0), zero while it flexes. A sign 0 (stuck joint) gives no
+  law torque: the hybrid system adds the torque that holds the joint, within
+  :meth:`GroundController.holding_bound`.
+- (9) wheel: M_D = -P_r th_r - D_r th_r' with th_r the absolute wheel angle, or (reading
+  ``stance_wheel_angle = 'hip'``) the hip angle between wheel and thigh relative to its
+  standing value.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..body.coords import ANKLE, HIP, KNEE, NQ, NX, THR, T_PIN, to_pin
+from ..body.energy import Energy
+
+__all__ = ["GroundController", "hip_rest_angle"]
+
+
+def hip_rest_angle(leg) -> float:
+    """The Pinocchio hip angle of the standing configuration (zero of the 'hip' reading)."""
+    return float(to_pin(leg.standing_configuration())[HIP])
+
+
+class GroundController:
+    """The ground laws for one parameter set; E from ``energy``."""
+
+    def __init__(self, control, readings, energy: Energy, hip_rest: float = 0.0):
+        c = control
+        self.PE, self.E0 = float(c.PE), float(c.E0)
+        self.Pr, self.Dr = float(c.Pr), float(c.Dr)
+        self.extension_only = readings.energy_law == "extension_only"
+        self.wheel_angle_is_hip = readings.stance_wheel_angle == "hip"
+        self.hip_rest = float(hip_rest)
+        self.energy = energy
+        # (9): d th_r / dq (= d th_r' / dv), constant
+        row = T_PIN[HIP].copy() if self.wheel_angle_is_hip else np.eye(NQ)[THR]
+        J0 = np.zeros((6, NX))
+        J0[HIP, :NQ] = -self.Pr * row
+        J0[HIP, NQ:] = -self.Dr * row
+        self._J0 = J0
+
+    def wheel_angle(self, x: np.ndarray, qp=None, vp=None) -> tuple[float, float]:
+        """(th_r, th_r') as law (9) reads them [rad, rad/s]."""
+        if self.wheel_angle_is_hip:
+            if qp is None:
+                qp, vp = to_pin(x[:NQ], x[NQ:])
+            return float(qp[HIP]) - self.hip_rest, float(vp[HIP])
+        return float(x[THR]), float(x[NQ + THR])
+
+    def law_signs(self, s12: int, s23: int) -> tuple[int, int]:
+        """The signs the energy law acts with in the sign state (s12, s23)."""
+        if self.extension_only:  # act only while the joint extends: th12' > 0, th23' < 0
+            return (s12 if s12 > 0 else 0), (s23 if s23 < 0 else 0)
+        return s12, s23
+
+    def holding_bound(self, x: np.ndarray) -> float:
+        """P_E (E - E0): the largest torque the sgn() law can hold a joint with [N m]
+        (negative when E < E0: then it pushes and never holds)."""
+        return self.PE * (self.energy.value(x) - self.E0)
+
+    def _tau(self, x, E, mode, qp, vp) -> np.ndarray:
+        s12, s23 = self.law_signs(mode[1], mode[2])
+        a = -self.PE * (E - self.E0)
+        th, thd = self.wheel_angle(x, qp, vp)
+        return np.array([0.0, 0.0, 0.0, a * s12, a * s23, -self.Pr * th - self.Dr * thd])
+
+    def torques(self, x: np.ndarray, mode, qp=None, vp=None) -> np.ndarray:
+        """Control torques in the stance mode ``mode`` at x, Pinocchio joint order [N m]."""
+        return self._tau(x, self.energy.value(x, qp, vp), mode, qp, vp)
+
+    def torques_jacobian(self, x: np.ndarray, mode, qp=None,
+                         vp=None) -> tuple[np.ndarray, np.ndarray]:
+        """(torques, d torques / dx (6 x 12))."""
+        E, dE = self.energy.value_and_gradient(x, qp, vp)
+        s12, s23 = self.law_signs(mode[1], mode[2])
+        J = self._J0.copy()
+        dE *= -self.PE
+        if s12:
+            J[ANKLE] = dE if s12 > 0 else -dE
+        if s23:
+            J[KNEE] = dE if s23 > 0 else -dE
+        return self._tau(x, E, mode, qp, vp), J
