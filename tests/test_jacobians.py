@@ -1,8 +1,15 @@
-"""Analytic Jacobians (hybrid/jacobians.py) against central finite differences of the very
-functions of LegHybridSystem they differentiate: flight_rhs, stance_rhs, the lift-off guard
-F_z = stance_accel(...)[1][1] and impact, for every reading that changes a formula
-(pi_a absolute/relative, pi_a_sign, stance_wheel_angle absolute/hip, energy with/without the
-springs, energy_law sgn/extension_only), at random states and at states of a simulated hop.
+"""Analytic Jacobians against central finite differences of the very functions they
+differentiate, for every reading that changes a formula (pi_a absolute/relative, pi_a_sign,
+pi_a_wheel_spin, stance_wheel_angle absolute/hip, energy with/without the springs,
+energy_law sgn/extension_only), at random states and modes and at states of a simulated hop:
+
+- the system (hybrid/jacobians.py, the chain rule): flight_rhs, stance_rhs in every sign
+  mode, the lift-off guard F_z = stance_accel(...)[1][1], impact;
+- the laws it chains (the calc / calcDiff pairs): both controllers' torques_jacobian in
+  every mode, the gradients of Pi_A and x_G, x_G' (body/momentum.py), of the energy
+  (body/energy.py) and of the springs' torques and energy (body/springs.py).
+
+This replaces the runtime self-check the Jacobian workspace once ran on creation.
 
 Finite-difference step: 1e-5 relative. The proximal contact solver (mu = 1e-12) leaves
 ~1e-12 noise on v+ and lambda, so smaller steps are noise-limited.
@@ -193,14 +200,6 @@ def test_variational_flow_matches_fd_of_the_flow(system):
     assert_close(Phi, fd_jac(flow, x0, h=1e-6), rtol=1e-6, what="flight flow STM")
 
 
-def test_workspace_refuses_a_vector_field_it_does_not_reproduce(leg):
-    s = LegHybridSystem(leg)
-    rhs = s.stance_rhs
-    s.stance_rhs = lambda x, a, b: rhs(x, a, b) + 1.0  # a law jacobians.py does not know
-    with pytest.raises(RuntimeError, match="update jacobians.py"):
-        LegJacobians(s)
-
-
 @pytest.mark.parametrize("pi_a", ["absolute", "relative"])
 @pytest.mark.parametrize("spin", [True, False])
 def test_pi_a_wheel_spin_reading(pi_a, spin):
@@ -213,3 +212,82 @@ def test_pi_a_wheel_spin_reading(pi_a, spin):
         f, J = flight_rhs_jacobian(s, x)
         np.testing.assert_allclose(f, s.flight_rhs(x), rtol=1e-12, atol=1e-10)
         assert_close(J, fd_jac(s.flight_rhs, x), what=f"flight, wheel spin {spin}")
+
+
+# ------------------------------------------------------------------------------------------
+# the laws themselves: value and derivative of each object, FD twin at random states/modes
+
+ALL_READINGS = [dict(zip(("readings.pi_a", "readings.stance_wheel_angle",
+                          "readings.energy_includes_springs", "readings.energy_law"), r))
+                for r in READINGS]
+ALL_READINGS += [{"readings.pi_a": a, "readings.pi_a_sign": -1.0} for a in ("absolute", "relative")]
+ALL_READINGS += [{"readings.pi_a": a, "readings.pi_a_wheel_spin": True}
+                 for a in ("absolute", "relative")]
+STANCE_MODES = [("stance", a, b) for a in (-1, 0, 1) for b in (-1, 0, 1)]
+
+
+@pytest.fixture(scope="module", params=ALL_READINGS,
+                ids=lambda r: "-".join(f"{k.split('.')[-1]}={v}" for k, v in r.items()))
+def law_system(request):
+    p = params_with(load_params(), **request.param, Kv=0.3, flight_wheel_hold=5.0)
+    return LegHybridSystem(Leg(p))
+
+
+def test_flight_controller_torques_jacobian_fd(law_system):
+    s = law_system
+    ctrl = s.flight_controller
+    for x in _states(s, 3, 11):
+        tau, J = ctrl.torques_jacobian(x)
+        np.testing.assert_allclose(tau, ctrl.torques(x), rtol=1e-13, atol=1e-9)
+        assert J.shape == (6, 12)
+        assert_close(J, fd_jac(ctrl.torques, x), what="flight torques")
+
+
+def test_ground_controller_torques_jacobian_fd_every_mode(law_system):
+    s = law_system
+    ctrl = s.ground_controller
+    rng = np.random.default_rng(12)
+    for x in _states(s, 3, 12):
+        for mode in [STANCE_MODES[i] for i in rng.choice(len(STANCE_MODES), 4, replace=False)]:
+            tau, J = ctrl.torques_jacobian(x, mode)
+            np.testing.assert_allclose(tau, ctrl.torques(x, mode), rtol=1e-13, atol=1e-9)
+            assert_close(J, fd_jac(lambda y: ctrl.torques(y, mode), x),
+                         what=f"ground torques {mode}")
+
+
+def test_momentum_signals_and_pi_a_gradient_fd(law_system):
+    s = law_system
+    mom = s.momentum
+    for x in _states(s, 3, 13):
+        sig, G = mom.signals_jacobian(x)
+        np.testing.assert_allclose(sig, mom.signals(x), rtol=1e-12, atol=1e-10)
+        assert_close(G, fd_jac(lambda y: np.array(mom.signals(y)), x), what="x_G, x_G', Pi_A")
+        assert_close(mom.pi_a_gradient(x), fd_jac(mom.pi_a, x)[0], what="Pi_A gradient")
+
+
+def test_energy_gradient_fd(law_system):
+    s = law_system
+    en = s.energy_model
+    for x in _states(s, 3, 14):
+        E, dE = en.value_and_gradient(x)
+        assert E == pytest.approx(en.value(x), rel=1e-13)
+        assert_close(dE, fd_jac(en.value, x)[0], what="energy gradient")
+
+
+def test_springs_jacobian_and_energy_gradient_fd(system):
+    sp = system.springs
+    for x in _states(system, 2, 15):
+        assert_close(sp.torques_jacobian(), fd_jac(sp.torques, x), what="spring torques")
+        assert_close(sp.energy_gradient(x), fd_jac(sp.energy, x)[0], what="spring energy")
+
+
+def test_stance_rhs_jacobian_in_random_modes(law_system):
+    """The chain rule in every non-stuck sign mode at random states (the stuck modes have
+    no analytic Jacobian: their vector field solves for the holding torques)."""
+    s = law_system
+    rng = np.random.default_rng(16)
+    for x in _states(s, 2, 16):
+        s12, s23 = SIGNS[rng.integers(4)]
+        f, J = stance_rhs_jacobian(s, x, s12, s23)
+        np.testing.assert_allclose(f, s.stance_rhs(x, s12, s23), rtol=1e-12, atol=1e-10)
+        assert_close(J, fd_jac(lambda y: s.stance_rhs(y, s12, s23), x), what="stance")
