@@ -1,7 +1,9 @@
 """Each control law does what it is for (MODEL_NOTES, "Signs of the control laws").
 
 Every test looks at the physics the law produces (energy flow, accelerations of the leg),
-not only at the sign of a formula.
+not only at the sign of a formula, and calls the controller objects the integrator calls
+(``system.flight_controller``, ``system.ground_controller``; ``flight_tau`` / ``stance_tau``
+are springs + those controllers, as in ``flight_rhs`` / ``stance_rhs``).
 """
 
 from __future__ import annotations
@@ -11,8 +13,7 @@ import numpy as np
 import pytest
 
 from hopleg_pin import load_leg, load_params
-from hopleg_pin.body.leg import T_PIN
-from hopleg_pin.hybrid.control import FlightSignals, Gains, flight_hip_torque, ground_torques
+from hopleg_pin.body.coords import T_PIN
 from hopleg_pin.hybrid.engine import run_hybrid
 from hopleg_pin.hybrid.leg_system import LegHybridSystem, is_stance, stance_key
 from hopleg_pin.hybrid.simulate import default_touchdown_state
@@ -52,7 +53,7 @@ def test_flight_damping_torques_dissipate(leg):
     for _ in range(6):
         q, v = random_state(rng, leg, vscale=3.0)
         x = np.concatenate([q, v])
-        tau = sy.flight_tau(x) - sy._spring_tau(q)
+        tau = sy.flight_controller.torques(x)
         power = tau @ (T_PIN @ v)
         expected = -(15.0 * v[3] ** 2 + 20.0 * v[4] ** 2)
         assert power == pytest.approx(expected, rel=1e-12)
@@ -83,25 +84,29 @@ def test_ground_energy_control_drives_E_toward_E0(leg, system, post_impact, offs
     x = post_impact
     key = stance_key(1 if x[9] >= 0 else -1, 1 if x[10] >= 0 else -1)
     run = run_hybrid(sy, key, x, t_max=0.04, rtol=1e-10, atol=1e-10)
-    gaps = [abs(sy.energy(xi) - sy.gains.E0) for arc in run.arcs if is_stance(arc.mode)
+    gaps = [abs(sy.energy(xi) - sy.ground_controller.E0) for arc in run.arcs if is_stance(arc.mode)
             for xi in arc.x]
     assert len(gaps) > 10
     assert gaps[-1] < gaps[0] - 5.0                   # a clear approach, several J
     assert np.all(np.diff(gaps) < 1e-6)              # monotone (up to integration noise)
 
 
-def test_ground_energy_power_has_sign_of_minus_E_minus_E0(leg):
-    g = Gains.from_params(leg.params)
+def test_ground_energy_power_has_sign_of_minus_E_minus_E0(leg, system):
     rng = np.random.default_rng(7)
-    for E in (g.E0 - 200.0, g.E0 + 200.0, g.E0 - 1.0):
+    for offset in (-200.0, 200.0, -1.0):
         for _ in range(4):
             q, v = random_state(rng, leg, vscale=3.0)
+            x = np.concatenate([q, v])
+            sy = LegHybridSystem(load_leg(params_with(leg.params,
+                                                      E0=system.energy(x) - offset)))
+            ctrl = sy.ground_controller
+            E = sy.energy(x)
             s12, s23 = (1 if v[3] >= 0 else -1), (1 if v[4] >= 0 else -1)
-            tau = ground_torques(g, q, v, E, s12, s23, 0.0)
+            tau = ctrl.torques(x, stance_key(s12, s23))
             p_ankle_knee = tau[3] * v[3] + tau[4] * v[4]
-            assert np.sign(p_ankle_knee) == -np.sign(E - g.E0)
+            assert np.sign(p_ankle_knee) == -np.sign(E - ctrl.E0)
             assert p_ankle_knee == pytest.approx(
-                -g.PE * (E - g.E0) * (abs(v[3]) + abs(v[4])), rel=1e-12)
+                -ctrl.PE * (E - ctrl.E0) * (abs(v[3]) + abs(v[4])), rel=1e-9)
 
 
 def test_ground_energy_rate_along_stance_field(leg):
@@ -123,11 +128,11 @@ def test_ground_energy_rate_along_stance_field(leg):
             assert np.sign(dE) == -np.sign(E - E0)
 
 
-def test_ground_energy_law_has_no_effect_at_E0(leg):
-    g = Gains.from_params(leg.params)
+def test_ground_energy_law_has_no_effect_at_E0(leg, system):
     q = leg.standing_configuration()
-    v = np.array([0, 0, 0.3, 1.0, -1.0, 0])
-    tau = ground_torques(g, q, v, g.E0, 1, -1, 0.0)
+    x = np.concatenate([q, [0, 0, 0.3, 1.0, -1.0, 0]])
+    sy = LegHybridSystem(load_leg(params_with(leg.params, E0=system.energy(x))))
+    tau = sy.ground_controller.torques(x, stance_key(1, -1))
     assert tau[3] == 0.0 and tau[4] == 0.0
 
 
@@ -178,9 +183,10 @@ CONFIG_PERTURBATIONS = [np.array([0, 0, d1, d12, d23, 0.0])
 
 def test_hip_torque_sign_of_the_law(leg):
     """(5)-(6): M_D = P (x_A - (x_G + P_Pi Pi_A - K_v)) + D (x_A' - x_G')."""
-    g = Gains.from_params(params_with(leg.params, P=950.0, D=50.0, P_Pi=0.01, Kv=0.2))
-    s = FlightSignals(xA=0.1, xA_dot=0.5, xG=0.0, xG_dot=0.2, Pi_A=30.0)
-    assert flight_hip_torque(g, s, 0.0) == pytest.approx(
+    sy = LegHybridSystem(load_leg(params_with(leg.params, P=950.0, D=50.0, P_Pi=0.01, Kv=0.2)))
+    MD = sy.flight_controller.hip_torque(xA=0.1, xA_dot=0.5, xG=0.0, xG_dot=0.2, Pi_A=30.0,
+                                         thr=0.0)
+    assert MD == pytest.approx(
         950.0 * (0.1 - (0.0 + 0.01 * 30.0 - 0.2)) + 50.0 * 0.3)
 
 
@@ -255,7 +261,7 @@ def test_larger_Kv_moves_target_back(leg):
     rel = [toe_minus_com_after(sy, x) for sy in sys_kv]
     assert rel[0] > rel[1] > rel[2]
     assert rel[1] == pytest.approx(0.0, abs=1e-9)      # toe at its target, at rest: stays
-    rigid = [rigid_toe_accel(leg, x, sy.flight_tau(x) - sy._spring_tau(x[:6]))
+    rigid = [rigid_toe_accel(leg, x, sy.flight_controller.torques(x))
              for sy in sys_kv]
     assert rigid[0] > 0 > rigid[2]
 
@@ -269,9 +275,9 @@ def test_forward_motion_places_foot_forward(leg):
     off = system_with(P=950.0, DB=15.0, DC=20.0)
     for sign in (+1, -1):
         x = flight_state(leg, v=sign * v)
-        s = on.flight_signals(x[:6], x[6:])
-        assert np.sign(s.Pi_A) == sign
-        assert s.Pi_A == pytest.approx(
+        Pi_A = on.flight_signals(x)[2]
+        assert np.sign(Pi_A) == sign
+        assert Pi_A == pytest.approx(
             leg.angular_momentum_about_tiptoe(x[:6], x[6:]), rel=1e-12)
         moved = toe_minus_com_after(on, x) - toe_minus_com_after(off, x)
         assert np.sign(moved) == sign
