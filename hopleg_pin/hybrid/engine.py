@@ -9,6 +9,13 @@ its control: a guard that sits at zero right after a reset is *disarmed* until i
 zero, so the same guard never fires again at once, and a guard crossing is located on the
 step's dense output with Brent's method.
 
+Guards that cross at the same instant (e.g. a sgn switch coinciding with lift-off) are all
+handled: the earliest fires (ties: the mode's transition order); the others are listed in
+the event's ``coincident`` and, if the new mode has a guard of the same name that is still
+at zero (or already across), it fires at once at the same time (a zero-length arc), before
+any integration. A coincident guard the new mode does not have stays listed in the record,
+so nothing is dropped silently.
+
 With ``variational=True`` each arc also integrates the first variational equation
 ``Phi' = f_x Phi, Phi(t_start) = I``; the arc's ``phi`` is its state transition matrix, and
 each :class:`EventRecord` carries what a saltation matrix needs (f-, f+, g_x, h_x).
@@ -150,6 +157,9 @@ class EventRecord:
     f_plus: np.ndarray | None = None
     g_x: np.ndarray | None = None
     h_x: np.ndarray | None = None
+    #: other guards of mode_before that crossed at the same instant (they fire next, at the
+    #: same t, if the new mode has them; else they are only reported here)
+    coincident: tuple[str, ...] = ()
 
 
 @dataclass
@@ -226,10 +236,20 @@ def _start_only(t0: float, y0: np.ndarray):
     return [t0], [y0], []
 
 
+#: a guard within this of zero counts as on its surface (disarmed, or coincident)
+_ON_SURFACE = 1e-12
+
+
 def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float,
                    atol: float, variational: bool, max_step: float,
-                   just_fired: tuple[str, float] | None = None):
+                   just_fired: tuple[str, float] | None = None,
+                   pending: tuple[tuple[str, float], ...] = ()):
     """Integrate one mode until a guard fires, the mode's time bound or t_stop.
+
+    Returns (ts, xs, interps, hit, status, message, coincident): ``hit`` = (transition index,
+    side) or None; ``coincident`` = ((name, side), ...) of the other guards that crossed at
+    the hit's instant. ``pending`` are such guards of the previous mode: one the new mode
+    has that is still on its surface (or already across) fires at once.
 
     ``just_fired`` is (name, side) of the guard whose transition started this arc, side being
     the sign of h before that crossing: if the guard of that name leaves zero back toward
@@ -263,8 +283,15 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
     for i, tr in enumerate(mode.transitions):
         # a failure surface (a fall) already passed at the start: the run is over at once
         if tr.status is not None and tr.guard.direction * h_prev[i] > 0.0:
-            return _start_only(t0, y0) + ((i, math.copysign(1.0, -h_prev[i])), None, "")
-    armed = [abs(h) > 1e-12 for h in h_prev]
+            return _start_only(t0, y0) + ((i, math.copysign(1.0, -h_prev[i])), None, "",
+                                          pending)
+    for name, side in pending:
+        for i, tr in enumerate(mode.transitions):
+            if tr.guard.name == name and (abs(h_prev[i]) <= _ON_SURFACE or
+                                          h_prev[i] * side < 0.0):
+                rest = tuple(p for p in pending if p[0] != name)
+                return _start_only(t0, y0) + ((i, side), None, "", rest)
+    armed = [abs(h) > _ON_SURFACE for h in h_prev]
     ts, xs, interps = [t0], [y0], []
     while True:
         try:
@@ -273,30 +300,31 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
             # a vector field that cannot be evaluated (e.g. a singular holding-torque system
             # of a stuck mode) ends the run with a status, like any integrator failure
             return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, \
-                f"right-hand side failed near t={solver.t:.9g} s: {e}"
+                f"right-hand side failed near t={solver.t:.9g} s: {e}", ()
         if solver.status == "failed":
-            return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, str(msg)
+            return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, str(msg), ()
         t_new, y_new = solver.t, solver.y
         if not np.all(np.isfinite(y_new)):
-            return ts, xs, interps, None, RunStatus.NON_FINITE, f"state not finite at t={t_new}"
+            return ts, xs, interps, None, RunStatus.NON_FINITE, \
+                f"state not finite at t={t_new}", ()
         dense = None if variational else solver.dense_output()
         # earliest crossing among armed guards in this step
-        hit, hit_t = None, math.inf
+        hit, hit_t, crossings = None, math.inf, []
         try:
             h_new = [g(y_new[:n]) for g in guards]
         except np.linalg.LinAlgError as e:
             return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, \
-                f"a guard failed at t={t_new:.9g} s: {e}"
+                f"a guard failed at t={t_new:.9g} s: {e}", ()
         for i, g in enumerate(guards):
             if not armed[i]:
-                if abs(h_new[i]) > 1e-12:
+                if abs(h_new[i]) > _ON_SURFACE:
                     if just_fired is not None and g.name == just_fired[0] and \
                             h_new[i] * just_fired[1] > 0.0:
                         # left zero on the side the guard fires toward: the new vector field
                         # sends the state straight back (a Filippov sliding mode)
                         return ts, xs, interps, None, RunStatus.SLIDING, \
                             f"guard {g.name!r} re-crossed right after t={ts[0]:.9g} s " \
-                            f"(sliding on its switching surface)"
+                            f"(sliding on its switching surface)", ()
                     armed[i] = True
                     h_prev[i] = h_new[i]
                 continue
@@ -308,15 +336,22 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
                                 rtol=1e-15, maxiter=200)
                 except (ValueError, RuntimeError) as e:
                     return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, \
-                        f"locating {g.name!r} in [{ts[-1]}, {t_new}] failed: {e}"
+                        f"locating {g.name!r} in [{ts[-1]}, {t_new}] failed: {e}", ()
+                side = math.copysign(1.0, h_prev[i])
+                crossings.append((i, tc, side))
                 if tc < hit_t:
-                    hit, hit_t, hit_side = i, tc, math.copysign(1.0, h_prev[i])
+                    hit, hit_t, hit_side = i, tc, side
         if hit is not None:
             y_hit = dense(hit_t)
             ts.append(hit_t)
             xs.append(y_hit)
             interps.append(dense)
-            return ts, xs, interps, (hit, hit_side), None, ""
+            tol_t = 1e-12 * max(1.0, abs(hit_t))
+            coincident = tuple(
+                (guards[i].name, side) for i, tc, side in crossings
+                if i != hit and (tc - hit_t <= tol_t or
+                                 abs(guards[i](y_hit[:n])) <= _ON_SURFACE))
+            return ts, xs, interps, (hit, hit_side), None, "", coincident
         h_prev = h_new
         ts.append(t_new)
         xs.append(y_new.copy())
@@ -325,9 +360,9 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
         interps.append(dense)
         if solver.status == "finished":
             if t_new >= t_stop:
-                return ts, xs, interps, None, RunStatus.TIME_LIMIT, ""
+                return ts, xs, interps, None, RunStatus.TIME_LIMIT, "", ()
             return ts, xs, interps, None, mode.timeout_status, \
-                f"mode {mode.key!r} lasted longer than {mode.max_duration} s"
+                f"mode {mode.key!r} lasted longer than {mode.max_duration} s", ()
 
 
 def run_hybrid(system: HybridSystem, mode_key: Hashable, x0: Vector, *, t0: float = 0.0,
@@ -342,12 +377,12 @@ def run_hybrid(system: HybridSystem, mode_key: Hashable, x0: Vector, *, t0: floa
     arcs: list[Arc] = []
     events: list[EventRecord] = []
     t, x, key = t0, np.array(x0, dtype=float), mode_key
-    fired = None
+    fired, pending = None, ()
     while len(events) < max_events:
         mode = system.mode(key)
-        ts, ys, interps, hit, status, msg = _integrate_arc(
+        ts, ys, interps, hit, status, msg, pending = _integrate_arc(
             mode, t, x, t_max, rtol, atol, variational, max_step,
-            fired)
+            fired, pending)
         Y = np.array(ys)
         arc = Arc(mode=key, t=np.array(ts), x=Y[:, :n], interpolants=interps)
         if variational:
@@ -361,8 +396,10 @@ def run_hybrid(system: HybridSystem, mode_key: Hashable, x0: Vector, *, t0: floa
         fired = (tr.guard.name, side) if tr.reset is _identity else None
         x_minus = Y[-1, :n].copy()
         t = float(ts[-1])
+        coincident = tuple(name for name, _ in pending)
         if tr.status is not None:
-            events.append(EventRecord(tr.guard.name, t, key, None, x_minus, x_minus))
+            events.append(EventRecord(tr.guard.name, t, key, None, x_minus, x_minus,
+                                      coincident=coincident))
             return HybridRun(tr.status, arcs, events, f"{tr.guard.name} at t={t:.6g} s")
         x_plus = np.asarray(tr.reset(x_minus), dtype=float)
         new_key = tr.target(x_minus)
@@ -375,7 +412,8 @@ def run_hybrid(system: HybridSystem, mode_key: Hashable, x0: Vector, *, t0: floa
                 g_x=(np.eye(n) if tr.reset_jacobian is None else tr.reset_jacobian(x_minus)),
                 h_x=(g.grad(x_minus) if g.grad is not None
                      else central_differences(g.fn, x_minus)[0]))
-        ev = EventRecord(tr.guard.name, t, key, new_key, x_minus, x_plus, **rec_kw)
+        ev = EventRecord(tr.guard.name, t, key, new_key, x_minus, x_plus,
+                         coincident=coincident, **rec_kw)
         events.append(ev)
         x, key = x_plus, new_key
         if stop is not None and stop(ev):
