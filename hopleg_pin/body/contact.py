@@ -141,6 +141,12 @@ class ContactSet:
         pin.initConstraintDynamics(model, self.data, self.cmodels, self.cdatas)
         self.prox = pin.ProximalSettings(1e-14, PROX_MU, 10)
         self.pinned = tuple(sorted({i for c in contacts for i in c.pinned}))
+        #: two pinned points on one rigid link over-constrain it in the plane (4 equations
+        #: for 3 DoF): the accelerations are unique, the split of the forces between the
+        #: points is the proximal solver's choice, and Pinocchio's derivatives then differ
+        #: from finite differences (~1e-4): such a set gets no analytic Jacobian
+        joints = [c.joint for c in contacts]
+        self.redundant = len(set(joints)) < len(joints)
         #: qdd = tinv @ a_pin with the pinned coordinates' rows zero (exactly at rest)
         self.tinv = T_INV.copy()
         self.tinv[list(self.pinned)] = 0.0
@@ -178,3 +184,9 @@ class ContactSet:
     def forces(self, lam) -> np.ndarray:
         """(n_c, 2): [tangential, normal] force of the ground on each contact [N]."""
         return np.array([c.split(lam[3 * k:3 * k + 3]) for k, c in enumerate(self.contacts)])
+
+    def friction_ratios(self, lam) -> np.ndarray:
+        """|F_t| / F_n per contact: the friction coefficient the contact needs (inside the
+        cone of a ground with coefficient mu while <= mu and F_n > 0)."""
+        F = self.forces(lam)
+        return np.abs(F[:, 0]) / F[:, 1]

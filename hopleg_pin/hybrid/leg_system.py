@@ -126,6 +126,15 @@ class LegHybridSystem:
                           reset=lambda x: self.impact(x, after),
                           reset_jacobian=lambda x: self.impact_jacobian(x, after))
 
+    def impact_jacobian(self, x: np.ndarray,
+                        contacts: tuple[str, ...] | None = None) -> np.ndarray:
+        """d(x+)/d(x-) of the touchdown reset, from Pinocchio's impulse derivatives (by
+        central differences for a redundant contact set, see ContactSet.redundant)."""
+        names = contacts or self.primary
+        if self.contact_set(names).redundant:
+            return central_differences(lambda y: self.impact(y, names), x)
+        return self.jacobians.impact_jacobian(x, names)
+
     @property
     def jacobians(self):
         """The analytic-Jacobian workspace of this system (hybrid/jacobians.py)."""
@@ -154,6 +163,9 @@ class LegHybridSystem:
         names = self._names(key)
         cset = self.contact_set(names)
         sliding = 0 in (s12, s23)
+        # stuck modes solve for the holding torques, redundant contact sets split their
+        # forces by the solver's regularisation: neither has an analytic Jacobian
+        analytic = not (sliding or cset.redundant)
         trs = []
         for k, c in enumerate(cset.contacts):
             if not c.point.unilateral:
@@ -164,8 +176,8 @@ class LegHybridSystem:
             trs.append(Transition(
                 Guard(c.point.liftoff_event,
                       lambda x, k=k: self.contact_forces(x, key)[k][1], self.liftoff_direction,
-                      grad=None if sliding else
-                      (lambda x, k=k: self.jacobians.liftoff_gradient(x, key, k))),
+                      grad=(lambda x, k=k: self.jacobians.liftoff_gradient(x, key, k))
+                      if analytic else None),
                 target=target))
         for c in self.contacts:
             if c.name not in names:
@@ -185,10 +197,9 @@ class LegHybridSystem:
                         self.stuck_torques(x, s12, s23, names)[k]), -1),
                     target=lambda x, k=k, j=j: self._released(x, key, j, k)))
         trs.extend(self._fall)
-        if sliding:
+        if not analytic:
             def both(x):
                 f = self.stance_rhs(x, s12, s23, names)
-                # stuck modes have no analytic Jacobian
                 return f, central_differences(lambda y: self.stance_rhs(y, s12, s23, names), x)
         else:
             def both(x):
@@ -326,11 +337,6 @@ class LegHybridSystem:
         # the pinned point is at rest (Pinocchio leaves ~1e-12 from its mu)
         out[[NQ + i for i in cs.pinned]] = 0.0
         return out
-
-    def impact_jacobian(self, x: np.ndarray,
-                        contacts: tuple[str, ...] | None = None) -> np.ndarray:
-        """d(x+)/d(x-) of the touchdown reset, from Pinocchio's impulse derivatives."""
-        return self.jacobians.impact_jacobian(x, contacts or self.primary)
 
     def impulse(self, x: np.ndarray, contacts: tuple[str, ...] | None = None) -> np.ndarray:
         """Contact impulse [P_t, P_n] on the first contact of the touchdown at x [N s]
