@@ -112,6 +112,12 @@ class LegContact:
         [N] (normal > 0: the ground pushes)."""
         return self.ground.split(lam3[0], lam3[2])
 
+    def normal(self, lam, k: int) -> float:
+        """The normal force [N] of this contact, the k-th of its set, from the set's forces."""
+        if self.ground.slope == 0.0:
+            return lam.item(3 * k + 2)
+        return self.ground.split(lam.item(3 * k), lam.item(3 * k + 2))[1]
+
     def normal_row(self, M: np.ndarray, k: int) -> np.ndarray:
         """The normal-force row of a (3 n_c x m) matrix of contact-force derivatives for the
         k-th contact of its set."""

@@ -75,5 +75,5 @@ class Energy:
         E = self._total(float(vh.dot(Mv)), U, x)
         dE = dEp.dot(K_PIN)
         if self.springs_in_energy:
-            dE += self.springs.energy_gradient(x)
+            self.springs.add_energy_gradient(x, dE)
         return E, dE

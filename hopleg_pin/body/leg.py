@@ -117,6 +117,16 @@ class Leg:
         pin.centerOfMass(self.model, self.data, qp, vp, False)
         return np.array([self.data.vcom[0][0], self.data.vcom[0][2]])
 
+    def point_height(self, name: str, q: np.ndarray) -> float:
+        """z of one of the points A, B, C, D [m] (one frame placement, for guards)."""
+        pin.forwardKinematics(self.model, self.data, self.to_pin(q))
+        return float(pin.updateFramePlacement(self.model, self.data,
+                                              self.frame_ids[name]).translation[2])
+
+    def com_height(self, q: np.ndarray) -> float:
+        """z_G [m]."""
+        return float(pin.centerOfMass(self.model, self.data, self.to_pin(q), False)[2])
+
     def points(self, q: np.ndarray) -> dict[str, np.ndarray]:
         """Positions (x, z) of the tiptoe A, ankle B, knee C and hip D [m]."""
         pin.framesForwardKinematics(self.model, self.data, self.to_pin(q))

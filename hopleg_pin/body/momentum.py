@@ -24,9 +24,13 @@ __all__ = ["TiptoeMomentum"]
 _ZERO6 = np.zeros(6)
 
 
-def _pi_a(sign, Lg, px, pz, rx, rz, spin):
-    """Pi_A from L_G, the (absolute or relative) linear momentum, r = G - A and the spin."""
-    return sign * (Lg + rz * px - rx * pz + spin)
+def _pi_a(sign, m_rel, J_spin, xl, Lg, px, pz, cx, cz):
+    """Pi_A and its intermediates (p_x, p_z as Pi_A takes them, r_x, r_z) from L_G, the
+    linear momentum p, the CoM c and the state ``xl`` (a list); ``m_rel`` is m for the
+    tiptoe-relative reading, else 0."""
+    pxr, pzr = px - m_rel * xl[DXA], pz - m_rel * xl[DZA]
+    rx, rz = cx - xl[XA], cz - xl[ZA]
+    return sign * (Lg + rz * pxr - rx * pzr + J_spin * xl[DTHR]), pxr, pzr, rx, rz
 
 
 class TiptoeMomentum:
@@ -40,8 +44,13 @@ class TiptoeMomentum:
         self.sign = float(sign)
         # J_r when Pi_A leaves out the wheel's spin (which contributes -J_r th_r' to L_y)
         self.spin_removed = 0.0 if wheel_spin else float(wheel_inertia)
-        self._S = np.empty((12, 6))       # [dh_G/dq_pin; A_g]
+        self._m_rel = self.m if self.relative else 0.0
         self._W = np.zeros((6, 12))       # coefficients of the rows of S
+        self._G = np.empty((3, NX))       # the gradients (a workspace, returned)
+        self._G6 = self._G.reshape(6, 6)  # view: rows xG/q, xG/v, xG'/q, ... (paper coords)
+        W, m, sg = self._W, self.m, self.sign    # the constant coefficients, set once
+        W[0, 6] = W[2, 0] = W[3, 6] = 1.0 / m     # x_G: A_g[0]/m; x_G': dh/dq[0]/m, A_g[0]/m
+        W[4, 4] = W[5, 10] = sg                   # Pi_A: L_G rows
 
     @classmethod
     def of(cls, model, data, params, *, relative=None, wheel_spin=None) -> "TiptoeMomentum":
@@ -52,28 +61,26 @@ class TiptoeMomentum:
                    wheel_spin=r.pi_a_wheel_spin if wheel_spin is None else wheel_spin,
                    wheel_inertia=params.body.wheel.inertia)
 
-    def _pi_inputs(self, x, px, pz, cx, cz):
-        m = self.m if self.relative else 0.0
-        return (px - m * x[DXA], pz - m * x[DZA], cx - x[XA], cz - x[ZA],
-                self.spin_removed * x[DTHR])
-
-    def signals(self, x: np.ndarray, qp=None, vp=None) -> tuple[float, float, float]:
-        """(x_G [m], x_G' [m/s], Pi_A [kg m^2/s]) at x."""
+    def signals(self, x: np.ndarray, qp=None, vp=None,
+                xl: list | None = None) -> tuple[float, float, float]:
+        """(x_G [m], x_G' [m/s], Pi_A [kg m^2/s]) at x (``xl``: x.tolist(), if at hand)."""
         if qp is None:
             qp, vp = state_to_pin(x)
         hg = pin.computeCentroidalMomentum(self.model, self.data, qp, vp)
         cx, _, cz = self.data.com[0].tolist()
         px, _, pz = hg.linear.tolist()
         Lg = hg.angular.tolist()[1]
-        pxr, pzr, rx, rz, spin = self._pi_inputs(x.tolist(), px, pz, cx, cz)
-        return cx, px / self.m, _pi_a(self.sign, Lg, pxr, pzr, rx, rz, spin)
+        Pi = _pi_a(self.sign, self._m_rel, self.spin_removed, x.tolist() if xl is None else xl,
+                   Lg, px, pz, cx, cz)[0]
+        return cx, px / self.m, Pi
 
     def pi_a(self, x: np.ndarray) -> float:
         """Pi_A at x [kg m^2/s]."""
         return self.signals(x)[2]
 
-    def signals_jacobian(self, x: np.ndarray, qp=None, vp=None):
-        """((x_G, x_G', Pi_A), G) with G (3 x 12) their gradients in paper coordinates.
+    def signals_jacobian(self, x: np.ndarray, qp=None, vp=None, xl: list | None = None):
+        """((x_G, x_G', Pi_A), G) with G (3 x 12) their gradients in paper coordinates
+        (G is this object's workspace: valid until its next call, copy it to keep it).
 
         h_G = A_g v_pin, dh_G/dq_pin from computeCentroidalDynamicsDerivatives, the CoM
         Jacobian A_g[:3] / m; each gradient is a combination of the rows of
@@ -87,26 +94,16 @@ class TiptoeMomentum:
         Ag = self.data.Ag
         px, _, pz, _, Lg, _ = Ag.dot(vp).tolist()
         cx, _, cz = self.data.com[0].tolist()
-        xl = x.tolist()
-        pxr, pzr, rx, rz, spin = self._pi_inputs(xl, px, pz, cx, cz)
         sg = self.sign
-        Pi = _pi_a(sg, Lg, pxr, pzr, rx, rz, spin)
-        S = self._S
-        S[:6] = dh_dq
-        S[6:] = Ag
+        Pi, pxr, pzr, rx, rz = _pi_a(sg, self._m_rel, self.spin_removed,
+                                     x.tolist() if xl is None else xl, Lg, px, pz, cx, cz)
         W = self._W               # rows: xG/q, xG/v, xG'/q, xG'/v, Pi/q, Pi/v
-        W[0, 6] = 1.0 / m
-        W[2, 0] = 1.0 / m
-        W[3, 6] = 1.0 / m
-        W[4, 0] = sg * rz
-        W[4, 2] = -sg * rx
-        W[4, 4] = sg
+        W[4, 0] = W[5, 6] = sg * rz
+        W[4, 2] = W[5, 8] = -sg * rx
         W[4, 6] = -sg * pzr / m
         W[4, 8] = sg * pxr / m
-        W[5, 6] = sg * rz
-        W[5, 8] = -sg * rx
-        W[5, 10] = sg
-        G = W.dot(S).dot(T_PIN).reshape(3, NX)
+        G = self._G
+        np.dot(W.dot(np.concatenate((dh_dq, Ag))), T_PIN, out=self._G6)
         mr = m if self.relative else 0.0
         g = G[2]
         g[XA] += sg * pzr

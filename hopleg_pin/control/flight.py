@@ -29,14 +29,16 @@ class FlightController:
         self.P_Pi, self.Kv = float(c.P_Pi), float(c.Kv)
         self.hold = float(c.flight_wheel_hold)
         self.momentum = momentum
-        # the parts of d tau / dx that do not depend on x
-        J0 = np.zeros((6, NX))
-        J0[ANKLE, DTH12] = -self.DB
-        J0[KNEE, DTH23] = -self.DC
-        J0[HIP, XA] = self.P
-        J0[HIP, DXA] = self.D
-        J0[HIP, THR] = -self.hold
-        self._J0 = J0
+        # d tau / dx: a workspace whose constant rows are set once (ankle, knee) and the
+        # constant part of the hip row (the terms in x_A, x_A', th_r)
+        J = np.zeros((6, NX))
+        J[ANKLE, DTH12] = -self.DB
+        J[KNEE, DTH23] = -self.DC
+        self._J = J
+        self._hip_const = np.zeros(NX)
+        self._hip_const[XA] = self.P
+        self._hip_const[DXA] = self.D
+        self._hip_const[THR] = -self.hold
         # d M_D / d(x_G, x_G', Pi_A)
         self._dMD_dsig = np.array([-self.P, -self.D, -self.P * self.P_Pi])
 
@@ -47,19 +49,29 @@ class FlightController:
         MD = self.P * (xA - (xG + x_delta)) + self.D * (xA_dot - xG_dot)
         return MD - self.hold * thr
 
-    def _tau(self, x, sig) -> np.ndarray:
-        xl = x.tolist()
-        return np.array([0.0, 0.0, 0.0, -self.DB * xl[DTH12], -self.DC * xl[DTH23],
-                         self.hip_torque(xl[XA], xl[DXA], sig[0], sig[1], sig[2], xl[THR])])
+    def values(self, x: np.ndarray, mode=None, qp=None, vp=None, xl=None,
+               sig=None) -> tuple[float, float, float]:
+        """(M_B, M_C, M_D) at x [N m] (``xl`` = x.tolist(), ``sig`` the measured signals,
+        if the caller has them)."""
+        if xl is None:
+            xl = x.tolist()
+        if sig is None:
+            sig = self.momentum.signals(x, qp, vp, xl)
+        return (-self.DB * xl[DTH12], -self.DC * xl[DTH23],
+                self.hip_torque(xl[XA], xl[DXA], sig[0], sig[1], sig[2], xl[THR]))
 
     def torques(self, x: np.ndarray, mode=None, qp=None, vp=None) -> np.ndarray:
         """Control torques in flight at x, Pinocchio joint order [N m]."""
-        return self._tau(x, self.momentum.signals(x, qp, vp))
+        return np.array([0.0, 0.0, 0.0, *self.values(x, mode, qp, vp)])
 
     def torques_jacobian(self, x: np.ndarray, mode=None, qp=None,
                          vp=None) -> tuple[np.ndarray, np.ndarray]:
-        """(torques, d torques / dx (6 x 12))."""
-        sig, G = self.momentum.signals_jacobian(x, qp, vp)
-        J = self._J0.copy()
-        J[HIP] += self._dMD_dsig.dot(G)
-        return self._tau(x, sig), J
+        """(torques, d torques / dx (6 x 12)). The matrix is this controller's workspace
+        (valid until its next call; copy it to keep it)."""
+        xl = x.tolist()
+        sig, G = self.momentum.signals_jacobian(x, qp, vp, xl)
+        J = self._J
+        hip = J[HIP]
+        np.dot(self._dMD_dsig, G, out=hip)
+        hip += self._hip_const
+        return np.array([0.0, 0.0, 0.0, *self.values(x, mode, qp, vp, xl, sig)]), J

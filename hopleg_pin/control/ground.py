@@ -40,10 +40,11 @@ class GroundController:
         self.energy = energy
         # (9): d th_r / dq (= d th_r' / dv), constant
         row = T_PIN[HIP].copy() if self.wheel_angle_is_hip else np.eye(NQ)[THR]
-        J0 = np.zeros((6, NX))
-        J0[HIP, :NQ] = -self.Pr * row
-        J0[HIP, NQ:] = -self.Dr * row
-        self._J0 = J0
+        J = np.zeros((6, NX))     # d tau / dx, a workspace: the hip row is constant
+        J[HIP, :NQ] = -self.Pr * row
+        J[HIP, NQ:] = -self.Dr * row
+        self._J = J
+        self._signs: dict = {}
 
     def wheel_angle(self, x: np.ndarray, qp=None, vp=None) -> tuple[float, float]:
         """(th_r, th_r') as law (9) reads them [rad, rad/s]."""
@@ -51,7 +52,7 @@ class GroundController:
             if qp is None:
                 qp, vp = to_pin(x[:NQ], x[NQ:])
             return float(qp[HIP]) - self.hip_rest, float(vp[HIP])
-        return float(x[THR]), float(x[NQ + THR])
+        return x.item(THR), x.item(NQ + THR)
 
     def law_signs(self, s12: int, s23: int) -> tuple[int, int]:
         """The signs the energy law acts with in the sign state (s12, s23)."""
@@ -64,25 +65,35 @@ class GroundController:
         (negative when E < E0: then it pushes and never holds)."""
         return self.PE * (self.energy.value(x) - self.E0)
 
-    def _tau(self, x, E, mode, qp, vp) -> np.ndarray:
-        s12, s23 = self.law_signs(mode[1], mode[2])
+    def _mode_signs(self, mode) -> tuple[int, int]:
+        s = self._signs.get(mode)
+        if s is None:
+            s = self._signs[mode] = self.law_signs(mode[1], mode[2])
+        return s
+
+    def values(self, x: np.ndarray, mode, qp=None, vp=None,
+               E: float | None = None) -> tuple[float, float, float]:
+        """(M_B, M_C, M_D) in the stance mode ``mode`` at x [N m] (``E``: the energy at x,
+        if the caller has it)."""
+        if E is None:
+            E = self.energy.value(x, qp, vp)
+        s12, s23 = self._mode_signs(mode)
         a = -self.PE * (E - self.E0)
         th, thd = self.wheel_angle(x, qp, vp)
-        return np.array([0.0, 0.0, 0.0, a * s12, a * s23, -self.Pr * th - self.Dr * thd])
+        return a * s12, a * s23, -self.Pr * th - self.Dr * thd
 
     def torques(self, x: np.ndarray, mode, qp=None, vp=None) -> np.ndarray:
         """Control torques in the stance mode ``mode`` at x, Pinocchio joint order [N m]."""
-        return self._tau(x, self.energy.value(x, qp, vp), mode, qp, vp)
+        return np.array([0.0, 0.0, 0.0, *self.values(x, mode, qp, vp)])
 
     def torques_jacobian(self, x: np.ndarray, mode, qp=None,
                          vp=None) -> tuple[np.ndarray, np.ndarray]:
-        """(torques, d torques / dx (6 x 12))."""
+        """(torques, d torques / dx (6 x 12)). The matrix is this controller's workspace
+        (valid until its next call; copy it to keep it)."""
         E, dE = self.energy.value_and_gradient(x, qp, vp)
-        s12, s23 = self.law_signs(mode[1], mode[2])
-        J = self._J0.copy()
-        dE *= -self.PE
-        if s12:
-            J[ANKLE] = dE if s12 > 0 else -dE
-        if s23:
-            J[KNEE] = dE if s23 > 0 else -dE
-        return self._tau(x, E, mode, qp, vp), J
+        s12, s23 = self._mode_signs(mode)
+        J = self._J
+        PE = self.PE
+        np.multiply(dE, -PE * s12, out=J[ANKLE])   # s = 0 (stuck or not acting): a zero row
+        np.multiply(dE, -PE * s23, out=J[KNEE])
+        return np.array([0.0, 0.0, 0.0, *self.values(x, mode, qp, vp, E)]), J

@@ -68,17 +68,11 @@ class LegJacobians:
         tau, dtau = self.flight.torques_jacobian(x, FLIGHT, qp, vp)
         tau += self.springs.torques(x)
         np.add(dtau, self._dtau_springs, out=self._dtau)
-        ddq_dq, ddq_dv, Minv = pin.computeABADerivatives(self.model, self.data, qp, vp, tau)
-        B = self._B
-        B[:, :NQ] = ddq_dq
-        B[:, NQ:NX] = ddq_dv
-        B[:, NX:] = Minv
+        B = np.concatenate(pin.computeABADerivatives(self.model, self.data, qp, vp, tau),
+                           axis=1)
         J = self._J_flight.copy()
         np.dot(T_INV, B.dot(self._R), out=J[NQ:])
-        f = np.empty(NX)
-        f[:NQ] = x[NQ:]
-        f[NQ:] = T_INV.dot(self.data.ddq)
-        return f, J
+        return np.concatenate((x[NQ:], T_INV.dot(self.data.ddq))), J
 
     def flight_jacobian(self, x: np.ndarray) -> np.ndarray:
         """d flight_rhs / dx (12 x 12)."""
@@ -88,8 +82,7 @@ class LegJacobians:
     def _stance_core(self, x: np.ndarray, key):
         """constraintDynamics at x in stance ``key`` and its derivatives (R's dtau rows
         filled): (contact set, a_pin, the six derivative matrices)."""
-        s = self.system
-        cs = s.contact_set(s._names(key))
+        cs = self.system.contact_set_of(key)
         qp, vp = state_to_pin(x)
         tau, dtau = self.ground.torques_jacobian(x, key, qp, vp)
         tau += self.springs.torques(x)
@@ -99,11 +92,8 @@ class LegJacobians:
 
     def stance_rhs_jacobian(self, x: np.ndarray, key) -> tuple[np.ndarray, np.ndarray]:
         """(stance_rhs(x, key), d stance_rhs/dx)."""
-        cs, acc, (ddq_dq, ddq_dv, ddq_dtau, _, _, _) = self._stance_core(x, key)
-        B = self._B
-        B[:, :NQ] = ddq_dq
-        B[:, NQ:NX] = ddq_dv
-        B[:, NX:] = ddq_dtau
+        cs, acc, ders = self._stance_core(x, key)
+        B = np.concatenate(ders[:3], axis=1)
         J0 = self._J_stance.get(cs.names)
         if J0 is None:
             J0 = np.zeros((NX, NX))
@@ -113,7 +103,8 @@ class LegJacobians:
         np.dot(cs.tinv, B.dot(self._R), out=J[NQ:])
         f = np.empty(NX)
         f[:NQ] = x[NQ:]
-        f[list(cs.pinned)] = 0.0
+        for i in cs.pinned:
+            f[i] = 0.0
         f[NQ:] = cs.tinv.dot(acc)
         return f, J
 

@@ -23,7 +23,7 @@ flight and ground controllers (control/).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from functools import partial
 from typing import Hashable, Sequence
 
 import numpy as np
@@ -86,6 +86,7 @@ class LegHybridSystem:
         self._contact = {c.name: c for c in self.contacts}
         self.primary = (self.contacts[0].name,)
         self._sets: dict[tuple[str, ...], ContactSet] = {}
+        self._key_sets: dict[Hashable, ContactSet] = {}
         s0 = self.contact_set(self.primary)
         self.cmodels, self.cdatas, self.prox = s0.cmodels, s0.cdatas, s0.prox
         self.liftoff_direction = -1 if p.readings.liftoff == "push_to_pull" else 0
@@ -106,6 +107,13 @@ class LegHybridSystem:
             data = self.data if names == self.primary else None
             cs = ContactSet(self.model, tuple(self._contact[n] for n in names), data)
             self._sets[names] = cs
+        return cs
+
+    def contact_set_of(self, key: Hashable) -> ContactSet:
+        """The contact set of stance mode ``key`` (cached by key)."""
+        cs = self._key_sets.get(key)
+        if cs is None:
+            cs = self._key_sets[key] = self.contact_set(self._names(key))
         return cs
 
     def _key(self, s12: int, s23: int, names: tuple[str, ...]) -> tuple:
@@ -155,8 +163,7 @@ class LegHybridSystem:
         lim = self.limits
         if key == FLIGHT:
             return _Mode(key, self.flight_rhs, self._flight_transitions, lim.max_flight_time,
-                         RunStatus.NO_TOUCHDOWN,
-                         rhs_jac_fn=lambda x: self.jacobians.flight_rhs_jacobian(x))
+                         RunStatus.NO_TOUCHDOWN, rhs_jac_fn=self.jacobians.flight_rhs_jacobian)
         if not is_stance(key):
             raise KeyError(f"unknown mode {key!r}")
         s12, s23 = stance_signs(key)
@@ -175,7 +182,7 @@ class LegHybridSystem:
                 (lambda x, rest=rest: self._key(s12, s23, rest))
             trs.append(Transition(
                 Guard(c.point.liftoff_event,
-                      lambda x, k=k: self.contact_forces(x, key)[k][1], self.liftoff_direction,
+                      lambda x, k=k: self.normal_force(x, key, k), self.liftoff_direction,
                       grad=(lambda x, k=k: self.jacobians.liftoff_gradient(x, key, k))
                       if analytic else None),
                 target=target))
@@ -194,39 +201,40 @@ class LegHybridSystem:
                 # it then moves the way the needed torque pushes, against the law's torque
                 trs.append(Transition(
                     Guard(f"release_{name}", lambda x, k=k: self.friction_bound(x) - abs(
-                        self.stuck_torques(x, s12, s23, names)[k]), -1),
+                        self._stance_solve(x, key)[2][k]), -1),
                     target=lambda x, k=k, j=j: self._released(x, key, j, k)))
         trs.extend(self._fall)
         if not analytic:
             def both(x):
-                f = self.stance_rhs(x, s12, s23, names)
-                return f, central_differences(lambda y: self.stance_rhs(y, s12, s23, names), x)
+                f = self._stance_rhs(x, key)
+                return f, central_differences(lambda y: self._stance_rhs(y, key), x)
         else:
-            def both(x):
-                return self.jacobians.stance_rhs_jacobian(x, key)
-        return _Mode(key, lambda x: self.stance_rhs(x, s12, s23, names), tuple(trs),
+            both = partial(self.jacobians.stance_rhs_jacobian, key=key)
+        return _Mode(key, partial(self._stance_rhs, key=key), tuple(trs),
                      lim.max_stance_time, RunStatus.NO_LIFTOFF, rhs_jac_fn=both)
 
     def _released(self, x, key, j, k) -> Hashable:
         s12, s23 = stance_signs(key)
         names = self._names(key)
-        u = self.stuck_torques(x, s12, s23, names)[k]
+        u = self._stance_solve(x, key)[2][k]
         s_new = -1 if u > 0 else 1  # the law's torque -a s_new then equals +a sign(u)
         return self._key(s_new, s23, names) if j == 0 else self._key(s12, s_new, names)
 
     # ---------------------------------------------------------------- vector fields
+    def _joint_torques(self, law: tuple[float, float, float], xl) -> np.ndarray:
+        """tau = springs + control law (M_B, M_C, M_D), Pinocchio joint order [N m]."""
+        sB, sC = self.springs.values(xl)
+        return np.array([0.0, 0.0, 0.0, law[0] + sB, law[1] + sC, law[2]])
+
     def flight_tau(self, x: np.ndarray) -> np.ndarray:
         """Joint torques (springs + flight laws) in Pinocchio order [N m]."""
-        return self.springs.torques(x) + self.flight_controller.torques(x, FLIGHT)
+        return self._joint_torques(self.flight_controller.values(x, FLIGHT), x.tolist())
 
     def flight_rhs(self, x: np.ndarray) -> np.ndarray:
         qp, vp = state_to_pin(x)
-        tau = self.springs.torques(x) + self.flight_controller.torques(x, FLIGHT, qp, vp)
-        a = pin.aba(self.model, self.data, qp, vp, tau)
-        out = np.empty(12)
-        out[:NQ] = x[NQ:]
-        out[NQ:] = T_INV.dot(a)
-        return out
+        xl = x.tolist()
+        tau = self._joint_torques(self.flight_controller.values(x, FLIGHT, qp, vp, xl), xl)
+        return np.concatenate((x[NQ:], T_INV.dot(pin.aba(self.model, self.data, qp, vp, tau))))
 
     def flight_signals(self, x: np.ndarray) -> tuple[float, float, float]:
         """(x_G, x_G', Pi_A) as the flight hip law measures them."""
@@ -240,7 +248,7 @@ class LegHybridSystem:
                    contacts: tuple[str, ...] | None = None) -> np.ndarray:
         """Joint torques (springs + ground laws) in Pinocchio order [N m]."""
         key = self._key(s12, s23, contacts or self.primary)
-        return self.springs.torques(x) + self.ground_controller.torques(x, key)
+        return self._joint_torques(self.ground_controller.values(x, key), x.tolist())
 
     def stance_accel(self, x: np.ndarray, s12: int, s23: int,
                      contacts: tuple[str, ...] | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -249,21 +257,20 @@ class LegHybridSystem:
         A sign 0 marks a joint stuck on its switching surface (Filippov sliding of the
         friction-like sgn() law when E > E0): its control torque is the one that keeps its
         velocity at zero (see :meth:`stuck_torques`)."""
-        names = contacts or self.primary
-        a, lam, _ = self._stance_solve(x, s12, s23, names)
-        cs = self.contact_set(names)
+        key = self._key(s12, s23, contacts or self.primary)
+        a, lam, _, cs = self._stance_solve(x, key)
         return cs.tinv.dot(a), np.array(cs.contacts[0].split(lam[:3]))
 
-    def _stance_solve(self, x, s12, s23, names):
-        cs = self.contact_set(names)
+    def _stance_solve(self, x, key):
+        cs = self.contact_set_of(key)
+        s12, s23 = key[1], key[2]
         qp, vp = state_to_pin(x)
-        key = self._key(s12, s23, names)
-        tau = self.springs.torques(x) + self.ground_controller.torques(x, key, qp, vp)
+        tau = self._joint_torques(self.ground_controller.values(x, key, qp, vp), x.tolist())
         a = cs.accel(qp, vp, tau)
         lam = cs.data.lambda_c.copy()
         stuck = [j for j, sj in ((TH12, s12), (TH23, s23)) if sj == 0]
         if not stuck:
-            return a, lam, ()
+            return a, lam, (), cs
         # qdd and lambda are affine in the stuck joints' torques: solve for the torques that
         # keep their accelerations at zero
         cols_a, cols_l = [], []
@@ -277,12 +284,12 @@ class LegHybridSystem:
         u = np.linalg.solve(A, -a[stuck])
         a = a + sum(uk * c for uk, c in zip(u, cols_a))
         lam = lam + sum(uk * c for uk, c in zip(u, cols_l))
-        return a, lam, tuple(float(uk) for uk in u)
+        return a, lam, tuple(float(uk) for uk in u), cs
 
     def stuck_torques(self, x: np.ndarray, s12: int, s23: int,
                       contacts: tuple[str, ...] | None = None) -> tuple[float, ...]:
         """Control torques of the stuck joints (sign 0) that hold them still [N m]."""
-        return self._stance_solve(x, s12, s23, contacts or self.primary)[2]
+        return self._stance_solve(x, self._key(s12, s23, contacts or self.primary))[2]
 
     def friction_bound(self, x: np.ndarray) -> float:
         """P_E (E - E0): the largest torque the sgn() law can hold a joint with [N m]
@@ -305,21 +312,26 @@ class LegHybridSystem:
 
     def stance_rhs(self, x: np.ndarray, s12: int, s23: int,
                    contacts: tuple[str, ...] | None = None) -> np.ndarray:
-        names = contacts or self.primary
-        a, _, _ = self._stance_solve(x, s12, s23, names)
-        cs = self.contact_set(names)
+        return self._stance_rhs(x, self._key(s12, s23, contacts or self.primary))
+
+    def _stance_rhs(self, x: np.ndarray, key) -> np.ndarray:
+        a, _, _, cs = self._stance_solve(x, key)
         out = np.empty(12)
         out[:NQ] = x[NQ:]
-        out[list(cs.pinned)] = 0.0   # f_G (13): the pinned coordinates stay put
+        for i in cs.pinned:   # f_G (13): the pinned coordinates stay put
+            out[i] = 0.0
         out[NQ:] = cs.tinv.dot(a)
         return out
 
     def contact_forces(self, x: np.ndarray, key: Hashable) -> np.ndarray:
         """(n_c, 2): [F_t, F_n] of the ground on each active contact of stance ``key`` [N]."""
-        s12, s23 = stance_signs(key)
-        names = self._names(key)
-        _, lam, _ = self._stance_solve(x, s12, s23, names)
-        return self.contact_set(names).forces(lam)
+        _, lam, _, cs = self._stance_solve(x, key)
+        return cs.forces(lam)
+
+    def normal_force(self, x: np.ndarray, key: Hashable, k: int = 0) -> float:
+        """F_n of the k-th active contact of stance ``key`` [N] (the lift-off guard)."""
+        _, lam, _, cs = self._stance_solve(x, key)
+        return cs.contacts[k].normal(lam, k)
 
     def contact_force(self, x: np.ndarray, key: Hashable) -> np.ndarray:
         """[F_t, F_n] on the first active contact of stance ``key`` (flat ground: [F_x, F_z])."""
@@ -334,8 +346,8 @@ class LegHybridSystem:
         out = np.empty(12)
         out[:NQ] = x[:NQ]
         out[NQ:] = T_INV.dot(cs.impulse(qp, vp))
-        # the pinned point is at rest (Pinocchio leaves ~1e-12 from its mu)
-        out[[NQ + i for i in cs.pinned]] = 0.0
+        for i in cs.pinned:  # the pinned point is at rest (Pinocchio leaves ~1e-12 from mu)
+            out[NQ + i] = 0.0
         return out
 
     def impulse(self, x: np.ndarray, contacts: tuple[str, ...] | None = None) -> np.ndarray:
@@ -360,10 +372,10 @@ class LegHybridSystem:
 
     # ---------------------------------------------------------------- guards
     def _hip_height_margin(self, x: np.ndarray) -> float:
-        return self.leg.points(x[:6])["D"][1] - self.limits.fall_height
+        return self.leg.point_height("D", x[:NQ]) - self.limits.fall_height
 
     def _com_height_margin(self, x: np.ndarray) -> float:
-        return self.leg.com(x[:6])[1] - self.limits.fall_height
+        return self.leg.com_height(x[:NQ]) - self.limits.fall_height
 
 
 def _unit(i: int):
@@ -372,20 +384,18 @@ def _unit(i: int):
     return lambda x: e
 
 
-@dataclass
 class _Mode:
-    key: Hashable
-    rhs_fn: object
-    transitions: Sequence[Transition]
-    max_duration: float
-    timeout_status: RunStatus
-    rhs_jac_fn: object = None   # x -> (f, f_x), analytic (hybrid/jacobians.py)
+    """A mode of the engine's protocol; ``rhs`` and ``rhs_and_jacobian`` are the callables
+    themselves (no wrapper call in the integrator's inner loop)."""
 
-    def rhs(self, x: np.ndarray) -> np.ndarray:
-        return self.rhs_fn(x)
+    def __init__(self, key: Hashable, rhs, transitions: Sequence[Transition],
+                 max_duration: float, timeout_status: RunStatus, rhs_jac_fn=None):
+        self.key = key
+        self.rhs = rhs
+        self.transitions = transitions
+        self.max_duration = max_duration
+        self.timeout_status = timeout_status
+        self.rhs_and_jacobian = rhs_jac_fn    # x -> (f, f_x)
 
     def jacobian(self, x: np.ndarray) -> np.ndarray:
-        return self.rhs_jac_fn(x)[1]
-
-    def rhs_and_jacobian(self, x: np.ndarray):
-        return self.rhs_jac_fn(x)
+        return self.rhs_and_jacobian(x)[1]
