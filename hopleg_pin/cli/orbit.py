@@ -31,7 +31,7 @@ def add_parser(sub) -> None:
 def orbit_summary(res, params) -> dict:
     from ..params import params_to_dict
     from ..studies.orbit import orbit_indicators
-    out = dict(status=res.status, converged=res.converged, stable=res.stable,
+    out = dict(status=res.status.value, converged=res.converged, stable=res.stable,
                residual_norm=res.residual_norm, iterations=res.iterations,
                touchdown_state=[float(v) for v in res.touchdown_state],
                parameters=params_to_dict(params))

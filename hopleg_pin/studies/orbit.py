@@ -115,13 +115,14 @@ class OrbitProblem:
         G0 = self.impact_jacobian(x0)
         x0p = s.impact(x0)
         key = s.stance_after_impact(x0)
-        S0 = saltation_matrix(s.flight_rhs(x0), s.mode(key).rhs(x0p), G0, E_ZA)
+        S0 = saltation_matrix(s.flight_rhs(x0), s.mode(key).rhs(x0p), G0, s.section_normal(x0))
         inner = HybridRun(run.status, run.arcs, run.events[:-1])
         M_inner = monodromy_from_run(inner)  # from just after the first impact to T-
         M = M_inner @ S0
         last = run.events[-1]
         f_end = s.flight_rhs(last.x_minus)
-        DP = poincare_jacobian(M_inner @ G0, f_end, E_ZA)[np.ix_(UNKNOWNS, UNKNOWNS)]
+        DP = poincare_jacobian(M_inner @ G0, f_end, s.section_normal(last.x_minus))[
+            np.ix_(UNKNOWNS, UNKNOWNS)]
         self._last = (np.array(u, dtype=float), M, DP, run)
         return M, DP, run
 
@@ -174,7 +175,7 @@ def orbit_indicators(h: Hop) -> dict:
 class OrbitResult:
     """A shooting solve and, if converged, the orbit's stability and indicators."""
 
-    status: str
+    status: ShootingStatus                 # str-valued enum: .value is the JSON string
     converged: bool
     residual_norm: float
     iterations: int
@@ -211,7 +212,7 @@ def find_orbit(params: Params | Leg, guess: np.ndarray, *, tol: float = 1e-9,
                                        tol=tol, max_iter=max_iter)
     converged = sol.status == ShootingStatus.CONVERGED
     x0 = state_of(sol.u)
-    res = OrbitResult(status=sol.status.value, converged=converged,
+    res = OrbitResult(status=sol.status, converged=converged,
                       residual_norm=float(sol.residual_norm), iterations=sol.iterations,
                       touchdown_state=x0, message=sol.message, trace=tuple(sol.trace),
                       params=prob.params)
