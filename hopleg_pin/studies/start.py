@@ -71,7 +71,7 @@ def start_orbit(p: Params, case: str | None = None, *, from_scratch: bool = Fals
             res = find_orbit(p, guess, check_fd=check_fd, analyse=analyse)
             if res.converged:
                 return StartResult(StartStatus.CONVERGED, res, route)
-            say(f"orbit: Newton from the {route}: {res.status}; looking for the first orbit")
+            say(f"orbit: Newton from the {route}: {res.status.value}; looking for the first orbit")
         else:
             say("orbit: no cached guess for these parameters")
     if not search:
