@@ -67,16 +67,16 @@ def one(reading: str, case: str, routes, say, b_orbit=None) -> dict:
     else:
         h = first_orbit(p, routes=routes, progress=say)
         how = "+".join(r.name for r in routes)
-        if h.status != "converged" and b_orbit is not None:
+        if not h.converged and b_orbit is not None:
             # the same reading's case B orbit, continued in K_v to this case
             kv = homotopy_orbit(p, route=KV_ROUTE, guess=np.array(b_orbit), progress=say)
-            if kv.status == "converged":
+            if kv.converged:
                 h, how = kv, "K_v from B"
             else:
-                h = dataclasses.replace(h, message=f"{h.message}; K_v from B: {kv.status}")
+                h = dataclasses.replace(h, message=f"{h.message}; K_v from B: {kv.describe()}")
         res = h.orbit
-        status = h.status if h.status != "converged" else res.status
-        if h.status == "converged":
+        status = h.describe() if not h.converged else res.status
+        if h.converged:
             res = find_orbit(p, res.touchdown_state, check_fd=True)
         else:
             return dict(status=status, converged=False, message=h.message, how=how,

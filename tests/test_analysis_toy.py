@@ -11,8 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from hopleg_pin.analysis import (ContinuationStatus, GrazingError, ShootingStatus,
-                                 SimulationFailed, continuation, fd_monodromy, floquet,
+from hopleg_pin.analysis import (ArclengthStatus, GrazingError, PointKind, ShootingStatus,
+                                 SimulationFailed, fd_monodromy, floquet, pseudo_arclength,
                                  match_multipliers, monodromy_from_run, newton_solve,
                                  poincare_jacobian, saltation_matrix)
 from hopleg_pin.hybrid.engine import RunStatus, run_hybrid
@@ -223,24 +223,29 @@ def test_periodic_orbit_by_newton_and_its_floquet_multipliers(analytic):
 
 
 def test_continuation_of_the_kicked_ball_in_the_kick():
-    system_for = {c: bouncing_ball(E_KICK, c) for c in (1.0, 1.5, 2.0)}
+    """The walker on a hybrid system: the apex height of the kicked ball's orbit over the
+    kick c, landing on the requested values, each the known fixed point."""
+    def residual(u, c):  # apex-to-apex map on the section zdot = 0, u = [apex height]
+        r = run_hybrid(bouncing_ball(E_KICK, c), "flight", [u[0], 0.0],
+                       stop=_stop_at_apex_after_impact(), **TOL)
+        if r.status is not RunStatus.COMPLETED:
+            raise SimulationFailed(r.message)
+        return np.array([r.events[-1].x_plus[0] - u[0]])
 
-    def solve_at(c, guess):
-        system = system_for[c]
+    def F(u, c):
+        r = residual(u, c)
+        h = 1e-6 * max(1.0, abs(u[0]))
+        return r, np.array([[(residual(u + h, c)[0] - residual(u - h, c)[0]) / (2 * h)]])
 
-        def residual(u):  # apex-to-apex map on the section zdot = 0, u = [apex height]
-            r = run_hybrid(system, "flight", [u[0], 0.0], stop=_stop_at_apex_after_impact(),
-                           **TOL)
-            if r.status is not RunStatus.COMPLETED:
-                return None
-            return [r.events[-1].x_plus[0] - u[0]]
-        return newton_solve(residual, guess, tol=1e-10)
-
-    out = continuation(solve_at, [1.0, 1.5, 2.0], [0.3])
-    assert out.status is ContinuationStatus.COMPLETED
-    assert all(pt.requested for pt in out.points)
-    np.testing.assert_allclose(out.u[:, 0], [ball_fixed_point(E_KICK, c) for c in out.p],
-                               rtol=1e-9)
+    u0 = newton_solve(lambda u: residual(u, 1.0), [0.3], tol=1e-10).u
+    out = pseudo_arclength(F, u0, 1.0, p_end=2.0, targets=[1.5], ds=0.3, ds_max=0.6,
+                           tol=1e-10)
+    assert out.status is ArclengthStatus.COMPLETED, out.message
+    grid = [pt for pt in out.points if pt.kind is PointKind.TARGET]
+    assert [pt.p for pt in grid] == [1.5, 2.0]
+    for pt in out.points:
+        H = ball_fixed_point(E_KICK, pt.p)
+        assert abs(pt.u[0] - H) < 1e-9 * H
 
 
 # --------------------------------------------------------------- Floquet identification
@@ -355,60 +360,6 @@ def test_newton_with_scaled_unknowns():
     res = newton_solve(residual, [1.5e-6, 2.0e3], scale=[1e-6, 1e3], tol=1e-12)
     assert res.converged and res.iterations <= 8
     np.testing.assert_allclose(res.u, [2e-6, 3e3], rtol=1e-10)
-
-
-# --------------------------------------------------------------------------- continuation
-
-def test_continuation_halves_the_step_until_it_completes():
-    def solve_at(p, guess):  # few iterations: a big parameter step fails, a small one works
-        return newton_solve(lambda u: [u[0] ** 2 - p], guess, max_iter=4, tol=1e-12)
-
-    out = continuation(solve_at, [1.0, 100.0], [1.0])
-    assert out.status is ContinuationStatus.COMPLETED and out.failed_at is None
-    assert out.points[-1].p == 100.0 and out.points[-1].requested
-    assert any(not pt.requested for pt in out.points)  # points inserted by halving
-    np.testing.assert_allclose(out.u[:, 0], np.sqrt(out.p), rtol=1e-12)
-
-
-def test_continuation_reports_where_it_failed():
-    def solve_at(p, guess):
-        def residual(u):
-            if p > 2.6:
-                raise SimulationFailed("beyond the fold")
-            return [u[0] ** 2 - p]
-        return newton_solve(residual, guess)
-
-    out = continuation(solve_at, [1.0, 2.0, 3.0], [1.0], min_step=1e-3)
-    assert out.status is ContinuationStatus.STEP_FAILED
-    assert 2.6 < out.failed_at <= 2.6 + 2e-3
-    assert [pt.p for pt in out.points if pt.requested] == [1.0, 2.0]
-    assert 2.6 - 2e-3 <= out.points[-1].p <= 2.6
-    np.testing.assert_allclose(out.u[:, 0], np.sqrt(out.p), rtol=1e-9)
-    first = continuation(solve_at, [3.0, 4.0], [1.0])
-    assert first.status is ContinuationStatus.STEP_FAILED and first.failed_at == 3.0
-
-
-# ------------------------------------------------------------------------------------------
-# pseudo-arclength continuation through folds (an S-shaped branch)
-
-def test_pseudo_arclength_passes_two_folds():
-    from hopleg_pin.analysis import pseudo_arclength
-
-    def F(u, p):
-        return np.array([u[0] ** 3 - 3.0 * u[0] - p])
-
-    def Fu(u, p):
-        return np.array([[3.0 * u[0] ** 2 - 3.0]])
-
-    res = pseudo_arclength(F, Fu, np.array([-2.0]), -2.0, 3.0, ds=0.2, ds_max=0.5)
-    assert res.status == "completed", res.message
-    assert len(res.folds) == 2
-    assert abs(res.folds[0] - 2.0) < 0.2 and abs(res.folds[1] + 2.0) < 0.2
-    end = res.end
-    assert end.p == 3.0 and abs(end.u[0] ** 3 - 3 * end.u[0] - 3.0) < 1e-9 and end.u[0] > 2.0
-    # natural continuation cannot do this: it would jump branches at the first fold
-    ps = [pt.p for pt in res.points]
-    assert max(ps) > 2.0 - 1e-6 and min(ps[len(ps) // 2:]) < -1.5
 
 
 @pytest.mark.parametrize("where", ["rhs", "guard"])

@@ -24,8 +24,8 @@ def test_paper_case_rederived_by_simulation(case, tmp_path):
     entry = load_cache()[case]
     p = load_params().case(case)
     assert entry["params_digest"] == params_digest(p)
-    h = first_orbit(p, checkpoint=tmp_path / "ck.json")
-    assert h.status == "converged", (h.status, h.message)
+    h = first_orbit(p, checkpoint=tmp_path / "ck.json", from_nearest=False)
+    assert h.converged, (h.describe(), h.message)
     np.testing.assert_allclose(h.orbit.touchdown_state, entry["touchdown_state"], atol=1e-6)
 
 
@@ -45,6 +45,6 @@ def test_case_B_with_wheel_spin_rederived_by_the_ppi_route(tmp_path):
     p = replace_path(load_params().case("B"), SPIN, True)
     assert entry["params_digest"] == params_digest(p)
     h = homotopy_orbit(p, route=PPI_ROUTE, checkpoint=tmp_path / "ck.json")
-    assert h.status == "converged", (h.status, h.message)
+    assert h.converged, (h.describe(), h.message)
     np.testing.assert_allclose(h.orbit.touchdown_state, entry["touchdown_state"], atol=1e-6)
     assert (tmp_path / "ck.json").exists()

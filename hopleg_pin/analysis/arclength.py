@@ -1,144 +1,425 @@
-"""Pseudo-arclength continuation of ``F(u, p) = 0``, independent of the physics.
+"""The continuation walker: pseudo-arclength along a branch of ``F(u, p) = 0``, leg-agnostic.
 
-Natural-parameter continuation stops at a fold (the branch turns back in ``p``); following
-the branch by arclength in the scaled ``(u, p)`` space passes it. Each step predicts along
-the tangent ``t`` (``[F_u F_p] t = 0``, ``|t| = 1``) and corrects with Newton on
+One walker serves every continuation of the project (sweeps, homotopies, the walk from a
+cached orbit to other parameters). It follows the branch by arclength in the scaled space
+``y = (u / scale, p / p_scale)``, so a fold (the branch turning back in ``p``) is passed:
 
-    F(u, p) = 0,   t . ((u, p) - (u, p)_predicted) = 0,
+- **predictor**: along the unit tangent ``t`` (``[F_u F_p] t = 0``), with a curvature term
+  from the previous tangent when the branch bends little;
+- **corrector**: Newton on ``F(u, p) = 0`` plus one linear constraint, either the arclength
+  one ``t . (y - y_pred) = 0`` or, when the step lands on a requested parameter value
+  (``targets``, e.g. a sweep's grid), ``p = target``. It gives up early when it does not
+  contract (the ratio of successive residual norms above ``contraction``, or more than
+  ``max_corrector`` steps): the step is then halved and retried;
+- **adaptive step**: grown after a corrector of one or two steps, shrunk after three;
+- a requested value that an arclength step jumped over (near a fold) is polished at once by
+  Newton at that exact value from the branch interpolated between the two points.
 
-growing the step after a success and halving it after a failure. ``F_p`` is taken by a
-forward difference. The walk ends when ``p`` reaches ``p_end`` (then the point at exactly
-``p_end`` is solved), after ``max_steps``, or when the step falls below ``ds_min``.
+The problem is given by ``F(u, p) -> (r, J)``: the residual and ``J = dF/du`` from one call
+(for a periodic orbit: one variational period), raising :class:`SimulationFailed` (or
+returning ``None``) where it cannot be evaluated. ``F_p(u, p, r)`` gives dF/dp (default: a
+forward difference, one more call of ``F``); it is taken once per accepted point for the
+tangent and kept frozen in the next corrector. ``hook(u, p)`` is called once at every
+accepted point right after the evaluation that converged (the problem can read the
+multipliers from what that evaluation left, at no extra cost); its value is kept on the
+point as ``info``. Every point records what it cost: corrector iterations, calls of ``F``
+and ``F_p`` and the failed tries before it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable
+import time
+from dataclasses import dataclass, field, replace
+from enum import Enum
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from .shooting import ShootingStatus, SimulationFailed, newton_solve
+from .shooting import SimulationFailed
 
-__all__ = ["ArclengthPoint", "ArclengthResult", "pseudo_arclength"]
+__all__ = ["ArclengthStatus", "CorrectorStatus", "PointKind", "ArclengthPoint",
+           "ArclengthResult", "Correction", "BranchSolver", "pseudo_arclength"]
+
+
+class ArclengthStatus(Enum):
+    """How a walk ended."""
+
+    COMPLETED = "completed"            # reached the end of ``bounds`` ahead (or ``p_end``)
+    LEFT_RANGE = "left_range"          # turned back (fold) and left ``bounds`` behind
+    STEP_TOO_SMALL = "step_too_small"  # the corrector failed down to ``ds_min``
+    MAX_STEPS = "max_steps"
+    START_FAILED = "start_failed"      # F or its tangent cannot be evaluated at the start
+
+
+class CorrectorStatus(Enum):
+    CONVERGED = "converged"
+    NOT_CONTRACTING = "not_contracting"  # ||r_k+1|| > contraction ||r_k||
+    MAX_ITERATIONS = "max_iterations"
+    FAILED = "failed"                    # F could not be evaluated (SimulationFailed)
+    SINGULAR = "singular"                # the bordered Jacobian is singular
+
+
+class PointKind(Enum):
+    START = "start"
+    TARGET = "grid"      # at exactly one of the requested parameter values
+    EXTRA = "extra"      # a point the walk made between requested values
+
+
+@dataclass(frozen=True)
+class Correction:
+    """One corrector run: status, the last iterate (scaled ``y``), its residual norm, Newton
+    steps taken, calls of F, and the last residual and Jacobian (at ``y``)."""
+
+    status: CorrectorStatus
+    y: np.ndarray
+    residual_norm: float
+    iterations: int
+    evaluations: int
+    r: np.ndarray | None = None
+    J: np.ndarray | None = None
+    norms: tuple[float, ...] = ()
+
+    @property
+    def converged(self) -> bool:
+        return self.status is CorrectorStatus.CONVERGED
 
 
 @dataclass(frozen=True)
 class ArclengthPoint:
+    """An accepted point of the branch and what it cost."""
+
     p: float
     u: np.ndarray
-    iterations: int
+    kind: PointKind
+    tangent: np.ndarray | None      # unit tangent in scaled y, oriented along the walk
+    iterations: int = 0             # Newton steps of the accepted corrector
+    evaluations: int = 0            # calls of F for this point, failed tries included
+    fp_evaluations: int = 0         # calls of F_p (its tangent)
+    failed_steps: int = 0           # corrector tries that gave up before it
+    ds: float = 0.0                 # arclength step that reached it (scaled)
+    seconds: float = 0.0            # wall time spent on it
+    info: Any = field(default=None, repr=False)   # the hook's value
+    residuals: tuple[float, ...] = ()   # |F| along the accepted corrector
 
 
 @dataclass(frozen=True)
 class ArclengthResult:
-    status: str                      # 'completed', 'step_too_small', 'max_steps', 'left_range'
+    status: ArclengthStatus
     points: tuple[ArclengthPoint, ...]
     message: str = ""
-    folds: tuple[float, ...] = ()    # parameter values where dp/ds changed sign
+    folds: tuple[tuple[int, int], ...] = ()  # (i, j): dp/ds changes sign from points[i] to [j]
+    failed_steps: int = 0           # tries that gave up after the last point (the end)
 
     @property
     def end(self) -> ArclengthPoint | None:
         return self.points[-1] if self.points else None
 
+    @property
+    def fold_values(self) -> tuple[float, ...]:
+        """Rough fold positions: the point of each bracketing pair further out in p."""
+        out = []
+        for i, j in self.folds:
+            a, b = self.points[i], self.points[j]
+            out.append(max(a.p, b.p) if (a.tangent[-1] > 0) else min(a.p, b.p))
+        return tuple(out)
 
-def pseudo_arclength(F: Callable[[np.ndarray, float], np.ndarray],
-                     F_u: Callable[[np.ndarray, float], np.ndarray],
-                     u0: np.ndarray, p0: float, p_end: float, *, scale=None,
+
+class BranchSolver:
+    """Corrector, tangent and counters for one problem ``F`` in scaled coordinates.
+
+    Also used by :mod:`.bifurcation` to solve points between two points of a branch.
+    """
+
+    def __init__(self, F: Callable, *, F_p: Callable | None = None, scale=None,
+                 p_scale: float = 1.0, tol: float = 1e-9, max_corrector: int = 4,
+                 contraction: float = 0.5, dp_fd: float = 1e-6,
+                 hook: Callable[[np.ndarray, float], Any] | None = None):
+        self.F, self._F_p, self.hook = F, F_p, hook
+        self.p_scale = float(p_scale)
+        self.scale = None if scale is None else np.asarray(scale, dtype=float)
+        self.tol, self.max_corrector, self.contraction = tol, max_corrector, contraction
+        self.dp_fd = dp_fd
+        self.evaluations = 0
+        self.fp_evaluations = 0
+
+    # ------------------------------------------------------------------ coordinates
+    def s(self, n: int) -> np.ndarray:
+        return np.ones(n) if self.scale is None else np.broadcast_to(self.scale, (n,))
+
+    def y_of(self, u, p) -> np.ndarray:
+        u = np.asarray(u, dtype=float)
+        return np.concatenate([u / self.s(u.size), [p / self.p_scale]])
+
+    def up_of(self, y) -> tuple[np.ndarray, float]:
+        return y[:-1] * self.s(y.size - 1), float(y[-1] * self.p_scale)
+
+    # ------------------------------------------------------------------ evaluations
+    def evaluate(self, u, p):
+        """(r, J) or None where F cannot be evaluated."""
+        self.evaluations += 1
+        try:
+            out = self.F(u, p)
+        except (SimulationFailed, np.linalg.LinAlgError, ArithmeticError):
+            return None
+        if out is None:
+            return None
+        r, J = (np.asarray(a, dtype=float) for a in out)
+        if not (np.all(np.isfinite(r)) and np.all(np.isfinite(J))):
+            return None
+        return r.reshape(-1), J
+
+    def F_p(self, u, p, r) -> np.ndarray | None:
+        """dF/dp at a point where F(u, p) = r (scaled to dF/d(p / p_scale))."""
+        self.fp_evaluations += 1
+        try:
+            if self._F_p is not None:
+                fp = np.asarray(self._F_p(u, p, r), dtype=float)
+            else:
+                h = self.dp_fd * self.p_scale
+                out = self.F(u, p + h)
+                if out is None:
+                    return None
+                fp = (np.asarray(out[0], dtype=float) - r) / h
+        except (SimulationFailed, np.linalg.LinAlgError, ArithmeticError):
+            return None
+        return fp * self.p_scale if np.all(np.isfinite(fp)) else None
+
+    # ------------------------------------------------------------------ corrector
+    def correct(self, y_pred: np.ndarray, c: np.ndarray, fp: np.ndarray) -> Correction:
+        """Newton on ``F = 0`` and ``c . (y - y_pred) = 0`` from ``y_pred`` (``fp``: the
+        frozen scaled dF/dp). Gives up at the first step that does not contract."""
+        y = y_pred.copy()
+        n = y.size - 1
+        s = self.s(n)
+        norms: list[float] = []
+        evals = 0
+        for k in range(self.max_corrector + 1):
+            u, p = self.up_of(y)
+            evals += 1
+            out = self.evaluate(u, p)
+            if out is None:
+                return Correction(CorrectorStatus.FAILED, y, np.nan, k, evals, norms=tuple(norms))
+            r, J = out
+            norm = float(np.linalg.norm(r))
+            norms.append(norm)
+            if norm <= self.tol:
+                return Correction(CorrectorStatus.CONVERGED, y, norm, k, evals, r, J,
+                                  tuple(norms))
+            if k > 0 and norm > self.contraction * norms[-2]:
+                return Correction(CorrectorStatus.NOT_CONTRACTING, y, norm, k, evals, r, J,
+                                  tuple(norms))
+            if k == self.max_corrector:
+                break
+            A = np.vstack([np.column_stack([J * s[None, :], fp]), c])
+            try:
+                dy = np.linalg.solve(A, np.concatenate([-r, [0.0]]))
+            except np.linalg.LinAlgError:
+                return Correction(CorrectorStatus.SINGULAR, y, norm, k, evals, r, J,
+                                  tuple(norms))
+            y = y + dy
+        return Correction(CorrectorStatus.MAX_ITERATIONS, y, norm, self.max_corrector, evals,
+                          r, J, tuple(norms))
+
+    def tangent(self, J, fp, prev: np.ndarray | None = None,
+                direction: float = 1.0) -> np.ndarray:
+        """Unit null vector of ``[J s, fp]``: oriented along ``prev`` if given, else with
+        the sign of ``direction`` in its p component."""
+        n = J.shape[1]
+        A = np.column_stack([J * self.s(n)[None, :], fp])
+        if prev is not None:
+            try:
+                t = np.linalg.solve(np.vstack([A, prev]), np.concatenate([np.zeros(n), [1.0]]))
+                return t / np.linalg.norm(t)
+            except np.linalg.LinAlgError:
+                pass
+        t = np.linalg.svd(A)[2][-1]
+        if prev is not None:
+            return t * (1.0 if t @ prev >= 0 else -1.0)
+        return t * (1.0 if t[-1] * direction >= 0 else -1.0)
+
+    def solve_at_p(self, y_guess: np.ndarray, p: float, fp=None) -> Correction:
+        """Newton at the fixed parameter ``p`` from ``y_guess`` (its p entry replaced)."""
+        y = y_guess.copy()
+        y[-1] = p / self.p_scale
+        c = np.zeros(y.size)
+        c[-1] = 1.0
+        return self.correct(y, c, np.zeros(y.size - 1) if fp is None else fp)
+
+
+def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
+                     direction: float | None = None,
+                     bounds: tuple[float, float] | None = None,
+                     targets: Sequence[float] = (), scale=None, p_scale: float = 1.0,
                      ds: float = 0.05, ds_min: float = 1e-4, ds_max: float = 0.25,
-                     max_steps: int = 200, tol: float = 1e-9, dp_fd: float = 1e-6,
-                     p_range: tuple[float, float] | None = None,
-                     progress: Callable[[str], None] | None = None,
-                     on_point: Callable[[float, np.ndarray], None] | None = None
-                     ) -> ArclengthResult:
-    """Follow the branch through the converged ``(u0, p0)`` toward ``p_end``.
+                     max_steps: int = 200, tol: float = 1e-9, max_corrector: int = 4,
+                     contraction: float = 0.5, F_p: Callable | None = None,
+                     dp_fd: float = 1e-6, hook: Callable | None = None,
+                     previous=None,
+                     on_point: Callable[[ArclengthPoint], None] | None = None,
+                     progress: Callable[[str], None] | None = None) -> ArclengthResult:
+    """Walk the branch through the converged ``(u0, p0)``.
 
-    ``F(u, p)`` may raise :class:`SimulationFailed`; ``F_u(u, p)`` is dF/du. ``scale``: the
-    typical size of each unknown (arclength is measured in ``u / scale`` and ``p``).
-    ``on_point(p, u)`` is called at every converged point (e.g. to write a checkpoint).
-    ``p_range``: the walk ends with status ``left_range`` when the branch leaves it (a
-    branch that folds back past its start does not lead to ``p_end``).
+    ``p_end``: walk toward it and end on it (landing exactly; ``bounds`` default to
+    [p0, p_end] with a small margin). Otherwise ``direction`` (+1: p growing at the start)
+    and ``bounds`` (lo, hi): the walk ends when the next step would leave them.
+    ``targets``: parameter values to land on exactly (each crossing of the branch gives
+    one point of kind ``grid``). ``previous``: a ``(u, p)`` point just behind the start
+    (a resumed walk keeps its orientation). Steps ``ds`` are arclengths in
+    ``(u / scale, p / p_scale)``. ``on_point`` is called with every accepted point.
     """
     say = progress or (lambda m: None)
-    u = np.asarray(u0, dtype=float).copy()
-    s = np.ones_like(u) if scale is None else np.broadcast_to(np.asarray(scale, float),
-                                                                 u.shape).copy()
-    direction = 1.0 if p_end >= p0 else -1.0
+    solver = BranchSolver(F, F_p=F_p, scale=scale, p_scale=p_scale, tol=tol,
+                          max_corrector=max_corrector, contraction=contraction, dp_fd=dp_fd,
+                          hook=hook)
+    tg = sorted(float(v) for v in targets)
+    if p_end is not None:
+        tg = sorted(set(tg) | {float(p_end)})
+        direction = 1.0 if p_end >= p0 else -1.0
+        if bounds is None:
+            margin = 1e-9 * max(1.0, abs(p_end))
+            bounds = (min(p0, p_end) - margin, max(p0, p_end) + margin)
+    direction = 1.0 if direction is None or direction >= 0 else -1.0
+    lo, hi = (-np.inf, np.inf) if bounds is None else (float(bounds[0]), float(bounds[1]))
+    p_tol = 1e-12 * max(1.0, abs(p0))
+
+    t0 = time.perf_counter()
+    u = np.asarray(u0, dtype=float).reshape(-1).copy()
     p = float(p0)
+    out = solver.evaluate(u, p)
+    info = hook(u, p) if (hook is not None and out is not None) else None
+    fp = None if out is None else solver.F_p(u, p, out[0])
+    if out is None or fp is None or np.linalg.norm(out[0]) > 1e3 * tol:
+        why = "F failed" if out is None else ("F_p failed" if fp is None else
+                                              f"not converged (|F| = "
+                                              f"{np.linalg.norm(out[0]):.2e})")
+        return ArclengthResult(ArclengthStatus.START_FAILED, (), f"start at p={p:.6g}: {why}")
+    y = solver.y_of(u, p)
+    prev_t = None
+    if previous is not None:
+        y_prev = solver.y_of(*previous)
+        if np.linalg.norm(y - y_prev) > 0:
+            prev_t = (y - y_prev) / np.linalg.norm(y - y_prev)
+    t = solver.tangent(out[1], fp, prev_t, direction)
+    points = [ArclengthPoint(p, u.copy(), PointKind.START, t, 0, solver.evaluations,
+                             solver.fp_evaluations, 0, 0.0, time.perf_counter() - t0, info)]
+    if on_point is not None:
+        on_point(points[0])
+    folds: list[tuple[int, int]] = []
+    t_prev, sigma_prev = None, None
+    ds = min(ds, ds_max)
+    counted = [solver.evaluations, solver.fp_evaluations]
 
-    def tangent(u, p, prev=None):
-        J = np.asarray(F_u(u, p)) * s[None, :]
-        Fp = (np.asarray(F(u, p + dp_fd)) - np.asarray(F(u, p))) / dp_fd
-        A = np.column_stack([J, Fp])
-        if prev is None:
-            # the null vector of [J Fp], oriented toward p_end
-            _, _, Vt = np.linalg.svd(A)
-            t = Vt[-1]
-            return t * np.sign(t[-1] * direction or 1.0)
-        t = np.linalg.solve(np.vstack([A, prev]), np.concatenate([np.zeros(len(u)), [1.0]]))
-        return t / np.linalg.norm(t)
+    def make_point(corr: Correction, kind, failed_before, sigma, t_start) -> ArclengthPoint:
+        """The point at a converged corrector; the hook runs before any other evaluation."""
+        uu, pp = solver.up_of(corr.y)
+        if kind is PointKind.EXTRA and any(abs(pp - g) <= p_tol for g in tg):
+            kind = PointKind.TARGET
+        inf = hook(uu, pp) if hook is not None else None
+        return ArclengthPoint(pp, uu.copy(), kind, None, corr.iterations, 0, 0,
+                              failed_before, sigma, time.perf_counter() - t_start, inf,
+                              corr.norms)
 
-    points = [ArclengthPoint(p, u.copy(), 0)]
-    folds: list[float] = []
-    try:
-        t = tangent(u, p)
-    except SimulationFailed as e:
-        return ArclengthResult("step_too_small", tuple(points), f"tangent failed: {e}")
-    for k in range(max_steps):
-        y = np.concatenate([u / s, [p]])
-        while True:
-            y_pred = y + ds * t
-
-            def G(z):
-                uu, pp = z[:-1] * s, float(z[-1])
-                return np.concatenate([F(uu, pp), [t @ (z - y_pred)]])
-
-            def GJ(z):
-                uu, pp = z[:-1] * s, float(z[-1])
-                J = np.asarray(F_u(uu, pp)) * s[None, :]
-                Fp = (np.asarray(F(uu, pp + dp_fd)) - np.asarray(F(uu, pp))) / dp_fd
-                return np.vstack([np.column_stack([J, Fp]), t])
-
-            sol = newton_solve(G, y_pred, jacobian=GJ, tol=tol, max_iter=8)
-            if sol.status == ShootingStatus.CONVERGED:
-                break
-            ds *= 0.5
-            say(f"arclength: corrector failed ({sol.status.value}); ds -> {ds:.3g}")
-            if ds < ds_min:
-                return ArclengthResult("step_too_small", tuple(points),
-                                       f"step below {ds_min} at p={p:.6g}", tuple(folds))
-        z = sol.u
-        u_new, p_new = z[:-1] * s, float(z[-1])
-        try:
-            t_new = tangent(u_new, p_new, prev=t)
-        except (SimulationFailed, np.linalg.LinAlgError) as e:
-            return ArclengthResult("step_too_small", tuple(points), f"tangent failed: {e}",
-                                   tuple(folds))
-        if np.sign(t_new[-1]) != np.sign(t[-1]):
-            # the fold lies between the two points: take the one further out
-            fold = max(p, p_new) if t[-1] > 0 else min(p, p_new)
-            folds.append(fold)
-            say(f"arclength: fold near p={fold:.6g}")
-        u, p, t = u_new, p_new, t_new
-        points.append(ArclengthPoint(p, u.copy(), sol.iterations))
+    def finish(pt: ArclengthPoint, tangent, t_start) -> ArclengthPoint:
+        """Attach the tangent and the counts since the previous point; report it."""
+        pt = replace(pt, tangent=tangent, evaluations=solver.evaluations - counted[0],
+                     fp_evaluations=solver.fp_evaluations - counted[1],
+                     seconds=time.perf_counter() - t_start)
+        counted[:] = [solver.evaluations, solver.fp_evaluations]
         if on_point is not None:
-            on_point(p, u)
-        say(f"arclength: p={p:.6g} ({sol.iterations} corrector iterations, ds={ds:.3g})")
-        if p_range is not None and not (p_range[0] <= p <= p_range[1]):
-            return ArclengthResult("left_range", tuple(points),
-                                   f"the branch left [{p_range[0]}, {p_range[1]}] at "
-                                   f"p={p:.6g}" + (f" after folds at {folds}" if folds else ""),
-                                   tuple(folds))
-        if (p - p_end) * direction >= 0.0:
-            # land exactly on p_end from the last point
-            sol = newton_solve(lambda v: F(v * s, p_end),
-                               u / s, jacobian=lambda v: np.asarray(F_u(v * s, p_end)) * s,
-                               tol=tol, max_iter=12)
-            if sol.status == ShootingStatus.CONVERGED:
-                points.append(ArclengthPoint(p_end, sol.u * s, sol.iterations))
-                return ArclengthResult("completed", tuple(points), "", tuple(folds))
-            return ArclengthResult("step_too_small", tuple(points),
-                                   f"could not land on p_end={p_end}: {sol.message}",
-                                   tuple(folds))
-        ds = min(ds * 1.5, ds_max)
-    return ArclengthResult("max_steps", tuple(points), f"{max_steps} steps", tuple(folds))
+            on_point(pt)
+        points.append(pt)
+        return pt
+
+    def ahead(pp, sign):
+        """The next target strictly beyond pp in the direction sign."""
+        cand = [g for g in tg if sign * (g - pp) > p_tol and lo - p_tol <= g <= hi + p_tol]
+        return (min(cand) if sign > 0 else max(cand)) if cand else None
+
+    def end(status, msg, failed_after=0):
+        return ArclengthResult(status, tuple(points), msg, tuple(folds), failed_after)
+
+    failed = 0
+    i_walk = 0                      # index of the last walk point (the polished ones aside)
+    for _ in range(max_steps):
+        t_step = time.perf_counter()
+        u, p = solver.up_of(y)
+        sign = 1.0 if t[-1] >= 0 else -1.0
+        land = abs(t[-1]) > 0.1     # no landing near a fold (there p is a poor coordinate)
+        while True:
+            sigma, landing = ds, None
+            g = ahead(p, sign) if land else None
+            if g is not None:
+                sigma_g = (g - p) / (solver.p_scale * t[-1])
+                if sigma_g <= 1.25 * ds:
+                    sigma, landing = sigma_g, g
+            y_pred = y + sigma * t
+            if t_prev is not None and sigma_prev and float(t @ t_prev) > 0.95:
+                # curvature from the change of the tangent over the last step
+                y_pred = y_pred + 0.5 * sigma ** 2 * (t - t_prev) / sigma_prev
+            if landing is not None:
+                y_pred[-1] = landing / solver.p_scale
+            p_pred = float(y_pred[-1] * solver.p_scale)
+            if landing is None and not (lo - p_tol <= p_pred <= hi + p_tol):
+                bound = hi if p_pred > hi else lo
+                forward = (p_pred > hi) == (direction > 0) and not len(folds) % 2
+                if forward and p_end is None:
+                    return end(ArclengthStatus.COMPLETED, f"reached {bound:g}")
+                if forward:
+                    return end(ArclengthStatus.STEP_TOO_SMALL,
+                               f"passed p_end={p_end:g} without landing on it", failed)
+                return end(ArclengthStatus.LEFT_RANGE,
+                           f"turned back after {len(folds)} fold(s) and reached {bound:g}")
+            c = np.zeros(y.size)
+            if landing is not None:
+                c[-1] = 1.0
+            else:
+                c = t
+            corr = solver.correct(y_pred, c, fp)
+            if corr.converged:
+                pt = make_point(corr, PointKind.EXTRA if landing is None else PointKind.TARGET,
+                                failed, float(sigma), t_step)
+                fp_new = solver.F_p(pt.u, pt.p, corr.r)
+                if fp_new is not None:
+                    break
+                say(f"arclength: F_p failed at p={pt.p:.6g}")
+            else:
+                say(f"arclength: corrector {corr.status.value} after {corr.iterations} "
+                    f"steps (|F| {', '.join(f'{v:.1e}' for v in corr.norms)}); "
+                    f"ds -> {ds / 2:.3g}")
+            failed += 1
+            ds *= 0.5
+            if landing is not None:
+                land = False        # retry by arclength; a jumped target is polished after
+            if ds < ds_min:
+                return end(ArclengthStatus.STEP_TOO_SMALL,
+                           f"corrector failed down to step {ds_min:g} at p={p:.6g} "
+                           f"({corr.status.value})", failed)
+        t_new = solver.tangent(corr.J, fp_new, t)
+        p_new = pt.p
+        if landing is None:
+            # requested values jumped over by an arclength step (near a fold): polish each
+            # at that exact value from the branch interpolated between the two points
+            jumped = [g for g in tg if min(p, p_new) + p_tol < g < max(p, p_new) - p_tol]
+            for g in sorted(jumped, key=lambda v: abs(v - p)):
+                w = (g - p) / (p_new - p)
+                t_pol = time.perf_counter()
+                pol = solver.solve_at_p((1 - w) * y + w * corr.y, g)
+                if pol.converged:
+                    finish(make_point(pol, PointKind.TARGET, 0, 0.0, t_pol), None, t_pol)
+                else:
+                    say(f"arclength: no polished point at p={g:.6g} ({pol.status.value})")
+        pt = finish(pt, t_new, t_step)
+        if t[-1] != 0 and np.sign(t_new[-1]) != np.sign(t[-1]):
+            folds.append((i_walk, len(points) - 1))
+            say(f"arclength: fold between p={p:.6g} and p={p_new:.6g}")
+        i_walk = len(points) - 1
+        failed = 0
+        say(f"arclength: p={p_new:.6g} ({pt.kind.value}, {corr.iterations} corrector "
+            f"steps, ds={sigma:.3g})")
+        t_prev, sigma_prev = t, float(sigma)
+        y, t, fp = corr.y, t_new, fp_new
+        if p_end is not None and abs(p_new - p_end) <= p_tol:
+            return end(ArclengthStatus.COMPLETED, "")
+        grow = 2.0 if corr.iterations <= 1 else (1.3 if corr.iterations == 2 else 0.7)
+        ds = min(ds * grow, ds_max)
+    return end(ArclengthStatus.MAX_STEPS, f"{max_steps} steps")

@@ -1,4 +1,4 @@
-"""Damped Newton shooting and natural-parameter continuation, independent of the physics.
+"""Damped Newton shooting, independent of the physics.
 
 ``newton_solve`` finds ``u`` with ``residual(u) = 0`` (a periodic-orbit shooting residual, or
 any algebraic system). A residual evaluation may fail — a simulated leg falls, a run times out
@@ -6,21 +6,19 @@ any algebraic system). A residual evaluation may fail — a simulated leg falls,
 line search then backs off towards the last good point. Results are frozen records with a
 status and an iteration trace; nothing is printed.
 
-``continuation`` steps a parameter through given values, using each converged solution as the
-guess for the next and halving the step on failure.
+Continuation (one walker for every use) is :mod:`.arclength`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
-from typing import Callable, NamedTuple, Sequence
+from typing import Callable, NamedTuple
 
 import numpy as np
 
 __all__ = ["SimulationFailed", "ShootingStatus", "NewtonStep", "ShootingResult",
-           "newton_solve", "ContinuationStatus", "ContinuationPoint", "ContinuationResult",
-           "continuation"]
+           "newton_solve"]
 
 
 class SimulationFailed(RuntimeError):
@@ -201,96 +199,3 @@ def newton_solve(residual: Callable[[np.ndarray], np.ndarray | None], u0, *,
         return result(ShootingStatus.CONVERGED, max_iter)
     return result(ShootingStatus.MAX_ITERATIONS, max_iter,
                   f"||r|| = {norm:.3e} > tol = {tol:g} after {max_iter} iterations")
-
-
-class ContinuationStatus(str, Enum):
-    COMPLETED = "completed"
-    STEP_FAILED = "step_failed_at"   # ``failed_at`` holds the parameter value
-
-
-@dataclass(frozen=True)
-class ContinuationPoint:
-    """A converged point: parameter ``p``, solution ``u``, whether ``p`` was one of the
-    requested values (False for a point inserted by step halving), and its solve result."""
-
-    p: float
-    u: np.ndarray
-    requested: bool
-    result: ShootingResult
-
-
-@dataclass(frozen=True)
-class ContinuationResult:
-    """Converged points in order of the walk; on failure ``failed_at`` is the parameter value
-    whose solve failed with the smallest step allowed, and ``message`` says why."""
-
-    status: ContinuationStatus
-    points: tuple[ContinuationPoint, ...]
-    failed_at: float | None = None
-    message: str = ""
-
-    @property
-    def p(self) -> np.ndarray:
-        return np.array([pt.p for pt in self.points])
-
-    @property
-    def u(self) -> np.ndarray:
-        return np.array([pt.u for pt in self.points])
-
-
-def continuation(solve_at: Callable[[float, np.ndarray], ShootingResult],
-                 p_values: Sequence[float], u0, *, min_step: float | None = None,
-                 secant: bool = False) -> ContinuationResult:
-    """Natural-parameter continuation through ``p_values`` (monotone, >= 1 value).
-
-    ``solve_at(p, guess)`` solves the problem at parameter ``p`` from ``guess`` and returns a
-    :class:`ShootingResult`. The first value is solved from ``u0``; each converged solution is
-    the guess for the next (``secant=True``: extrapolated from the last two points). On
-    failure the step is halved (a converged intermediate point is kept and the step grows
-    again, at most up to the next requested value) until it is below ``min_step`` (default
-    ``1e-6`` times the range of ``p_values``), which ends the walk with status
-    ``step_failed_at``.
-    """
-    ps = [float(p) for p in p_values]
-    if not ps:
-        raise ValueError("continuation: no parameter values")
-    diffs = np.diff(ps)
-    if diffs.size and not (np.all(diffs > 0) or np.all(diffs < 0)):
-        raise ValueError("continuation: p_values must be strictly monotone")
-    span = abs(ps[-1] - ps[0])
-    h_min = 1e-6 * span if min_step is None else float(min_step)
-    h_min = max(h_min, 1e-14 * max(1.0, max(abs(p) for p in ps)))  # halving must end
-
-    res = solve_at(ps[0], np.array(u0, dtype=float))
-    if not res.converged:
-        return ContinuationResult(ContinuationStatus.STEP_FAILED, (), ps[0],
-                                  f"first point p={ps[0]:.6g}: {res.status.value} "
-                                  f"{res.message}")
-    points = [ContinuationPoint(ps[0], res.u, True, res)]
-    p_cur = ps[0]
-    h = None  # current step, signed
-    for target in ps[1:]:
-        h = target - p_cur if h is None else np.sign(target - p_cur) * min(abs(h),
-                                                                              abs(target - p_cur))
-        while p_cur != target:
-            p_try = target if abs(target - p_cur - h) <= 1e-12 * max(1.0, abs(target)) \
-                else p_cur + h
-            guess = points[-1].u
-            if secant and len(points) >= 2 and points[-1].p != points[-2].p:
-                du_dp = (points[-1].u - points[-2].u) / (points[-1].p - points[-2].p)
-                guess = points[-1].u + du_dp * (p_try - p_cur)
-            res = solve_at(p_try, np.array(guess, dtype=float))
-            if res.converged:
-                points.append(ContinuationPoint(p_try, res.u, p_try == target, res))
-                p_cur = p_try
-                # grow the step back after a success, never past the requested value
-                h = np.sign(target - p_cur) * min(2 * abs(h), abs(target - p_cur)) \
-                    if p_cur != target else h
-                continue
-            h = h / 2
-            if abs(h) < h_min:
-                return ContinuationResult(ContinuationStatus.STEP_FAILED, tuple(points), p_try,
-                                          f"solve failed at p={p_try:.6g} with step "
-                                          f"{2 * abs(h):.3g} ({res.status.value}: "
-                                          f"{res.message})")
-    return ContinuationResult(ContinuationStatus.COMPLETED, tuple(points))

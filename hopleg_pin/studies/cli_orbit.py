@@ -83,17 +83,17 @@ def cmd_orbit(args) -> int:
         say("orbit: no cached guess; looking for the first orbit (simulation, then homotopy)")
         from .homotopy import default_checkpoint
         ck = Path(args.checkpoint) if args.checkpoint else default_checkpoint(p)
-        hres = first_orbit(p, progress=say, checkpoint=ck)
+        hres = first_orbit(p, progress=say, checkpoint=ck, from_nearest=not args.from_scratch)
         res = hres.orbit
-        if hres.status != "converged":
+        if not hres.converged:
             # hres.orbit, if any, is the last converged point of the path, at *other*
             # parameters: report it as such, never as the requested orbit
-            fail = dict(status=hres.status, converged=False, stable=None,
+            fail = dict(status=hres.describe(), converged=False, stable=None,
                         message=hres.message, parameters=params_to_dict(p))
             if res is not None and res.converged and res.params is not None:
                 fail["last_converged_on_the_path"] = orbit_summary(res, res.params)
             print(json.dumps(_jsonable(fail), indent=2) if args.json else
-                  f"status: {hres.status}\n{hres.message}\n(no orbit at the requested "
+                  f"status: {hres.describe()}\n{hres.message}\n(no orbit at the requested "
                   f"parameters; the checkpoint {ck} keeps the last converged step)")
             return 1
         if args.check_fd and res.converged and res.fd_multipliers is None:

@@ -89,14 +89,14 @@ def _start_guess(p, case):
         return hit[0]
     _say("no cached guess; finding the first orbit")
     h = first_orbit(p, progress=_say)
-    if h.status != "converged":
-        raise CliError(f"no orbit at the start parameters ({h.status}: {h.message})")
+    if not h.converged:
+        raise CliError(f"no orbit at the start parameters ({h.describe()}: {h.message})")
     return h.orbit.touchdown_state
 
 
 def cmd_sweep(args) -> int:
     from ..cli import _jsonable, _params
-    from .sweep import PointStore, sweep
+    from .sweep import PointStore, SweepStatus, sweep
 
     p = _params(args)
     _check_range(p, "--param", args.param, args.lo, args.hi, args.step)
@@ -116,7 +116,7 @@ def cmd_sweep(args) -> int:
         print(json.dumps(_jsonable(d), indent=2))
     else:
         _print_table(res)
-    return 0 if res.status == "completed" else 1
+    return 0 if res.status is SweepStatus.COMPLETED else 1
 
 
 def _print_table(res) -> None:

@@ -1,23 +1,34 @@
-"""Continuation of a leg orbit in one parameter (dotted path), by pseudo-arclength.
+"""Continuation of leg orbits with the one walker (:func:`..analysis.pseudo_arclength`).
 
-``continue_orbit(params, "control.Kv", 0.4, guess)`` follows the orbit through ``guess``
-(converged at ``params``) until the parameter reaches the target value; folds are passed.
-Every converged point is reported to ``on_point`` (progress, checkpoints), and the walk
-returns the branch with each point's parameter value and unknowns.
+:class:`OrbitBranch` is the leg's side of the walker: ``F(u, p)`` is the shooting residual
+and its Jacobian from ONE variational period, ``F_p`` a forward difference in ``p`` costing
+one plain (non-variational) period, and ``info(u, p)`` the point's multipliers, event
+signature and hop, read from the variational run the corrector has just made (no extra
+period). It counts the periods it ran.
+
+``continue_orbit(params, "control.Kv", 0.4, guess)`` follows the orbit through ``guess`` to
+``control.Kv = 0.4``; ``continue_from_nearest(params)`` finds the orbit at parameters far from
+the cached cases by walking from the nearest cached orbit along the straight line in
+parameter space (every differing number interpolated together, s from 0 to 1).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
-from ..analysis import ArclengthResult, pseudo_arclength
+from ..analysis import (ArclengthResult, ArclengthStatus, PointInfo, SimulationFailed,
+                        newton_solve, pseudo_arclength)
+from ..hybrid.simulate import Hop, hops_of_run
 from ..params import Params, replace_path
-from .orbit import SCALE, OrbitProblem, OrbitResult, find_orbit, unknowns_of
+from .orbit import SCALE, OrbitProblem, OrbitResult, find_orbit, state_of, unknowns_of
 
-__all__ = ["ContinuedOrbit", "continue_orbit", "get_path"]
+__all__ = ["OrbitBranch", "OrbitData", "ContinuedOrbit", "continue_orbit", "get_path",
+           "interpolate_params", "nearest_cached", "continue_from_nearest"]
 
 
 def get_path(p: Params, path: str) -> float:
@@ -28,51 +39,240 @@ def get_path(p: Params, path: str) -> float:
 
 
 @dataclass(frozen=True)
+class OrbitData:
+    """The leg's part of a point's :class:`PointInfo`."""
+
+    touchdown_state: np.ndarray
+    floquet: object
+    hop: Hop | None
+
+
+class OrbitBranch:
+    """The orbit of ``params_of(p)`` as a problem for the walker (see the module doc)."""
+
+    def __init__(self, params_of: Callable[[float], Params], *, fp_step: float = 1e-5,
+                 keep: int = 4):
+        self.params_of = params_of
+        self.fp_step = fp_step
+        self.keep = keep
+        self._problems: dict[float, OrbitProblem] = {}
+        self._last = None              # (p, u, M, DP, run) of the last variational period
+        self.variational_periods = 0
+        self.plain_periods = 0
+
+    def problem(self, p: float) -> OrbitProblem:
+        key = float(p)
+        prob = self._problems.get(key)
+        if prob is None:
+            if len(self._problems) >= self.keep:
+                self._problems.pop(next(iter(self._problems)))
+            prob = self._problems[key] = OrbitProblem(self.params_of(key))
+        return prob
+
+    def _period(self, u, p):
+        prob = self.problem(p)
+        self.variational_periods += 1
+        try:
+            M, DP, run = prob.monodromy(np.asarray(u, dtype=float))
+        except SimulationFailed:
+            raise
+        except (ArithmeticError, RuntimeError, np.linalg.LinAlgError, ValueError) as e:
+            # a degenerate orbit (e.g. a grazing event): no smooth section map here
+            raise SimulationFailed(f"{type(e).__name__}: {e}") from e
+        self._last = (float(p), np.array(u, dtype=float), M, DP, run)
+        return M, DP, run
+
+    def F(self, u, p):
+        _, DP, run = self._period(u, p)
+        return unknowns_of(run.events[-1].x_minus) - u, DP - np.eye(len(u))
+
+    def F_p(self, u, p, r):
+        h = self.fp_step * max(1.0, abs(p))
+        self.plain_periods += 1
+        try:
+            r1 = self.problem(p + h).plain_residual(np.asarray(u, dtype=float))
+        except (ArithmeticError, RuntimeError, np.linalg.LinAlgError, ValueError) as e:
+            raise SimulationFailed(f"{type(e).__name__}: {e}") from e
+        return (r1 - r) / h
+
+    def info(self, u, p) -> PointInfo:
+        last = self._last
+        if last is None or last[0] != float(p) or not np.array_equal(last[1], u):
+            self._period(u, p)
+            last = self._last
+        prob = self.problem(p)
+        _, M, _, run = last[1:]
+        x0 = state_of(u)
+        fl = prob.floquet(M, x0)
+        hops, _ = hops_of_run(prob.system, run, x0)
+        return PointInfo(tuple(complex(z) for z in fl.nontrivial),
+                         tuple(e.name for e in run.events),
+                         OrbitData(x0, fl, hops[0] if hops else None))
+
+    def solve(self, u0, p, *, tol: float = 1e-9, max_iter: int = 12):
+        """Damped Newton at the fixed ``p`` (a start point): the ShootingResult."""
+        cache = {}
+
+        def residual(u):
+            r, J = self.F(u, p)
+            cache["J"] = (u.copy(), J)
+            return r
+
+        def jacobian(u):
+            if "J" in cache and np.array_equal(cache["J"][0], u):
+                return cache["J"][1]
+            return self.F(u, p)[1]
+
+        return newton_solve(residual, np.asarray(u0, dtype=float), jacobian=jacobian,
+                            scale=SCALE, tol=tol, max_iter=max_iter)
+
+
+@dataclass(frozen=True)
 class ContinuedOrbit:
     branch: ArclengthResult
-    orbit: OrbitResult | None   # analysed orbit at the target value (None if not reached)
+    orbit: OrbitResult | None   # analysed orbit at the target (None if not reached)
     params: Params
+
+    @property
+    def reached(self) -> bool:
+        return self.orbit is not None and self.orbit.converged
+
+
+def _walk(params_of, u_start, p0: float, p1: float, *, ds, ds_max, max_steps, progress,
+          on_point, label) -> tuple[ArclengthResult, OrbitBranch]:
+    orbit = OrbitBranch(params_of)
+    start = orbit.solve(u_start, p0)
+    if not start.converged:
+        return ArclengthResult(ArclengthStatus.START_FAILED, (),
+                               f"start: {start.status.value} {start.message}"), orbit
+    say = None if progress is None else (lambda m: progress(f"{label}: {m}"))
+    branch = pseudo_arclength(
+        orbit.F, start.u, p0, p_end=p1, scale=SCALE, p_scale=abs(p1 - p0) or 1.0,
+        ds=ds, ds_max=ds_max, max_steps=max_steps, F_p=orbit.F_p, progress=say,
+        on_point=on_point)
+    return branch, orbit
 
 
 def continue_orbit(params: Params, path: str, target: float, guess: np.ndarray, *,
-                   ds: float = 0.05, ds_max: float = 0.3, max_steps: int = 120,
-                   scale_p: float | None = None,
+                   ds: float = 0.1, ds_max: float = 0.3, max_steps: int = 120,
                    progress: Callable[[str], None] | None = None,
-                   on_point: Callable[[float, np.ndarray], None] | None = None
-                   ) -> ContinuedOrbit:
-    """Follow the orbit from ``params`` (where ``guess`` is converged or close) to
-    ``path = target``. The parameter is scaled by ``scale_p`` (default: the distance to go)
-    so that arclength steps mean the same in every continuation."""
+                   on_point: Callable | None = None) -> ContinuedOrbit:
+    """Follow the orbit from ``params`` (``guess`` converged there or close) to
+    ``path = target``; arclength is measured with the parameter scaled by the distance to
+    go, so ``ds`` means the same fraction of the way in every continuation."""
     p0 = get_path(params, path)
-    span = scale_p or abs(target - p0) or 1.0
-    problems: dict[float, OrbitProblem] = {}
-
-    def prob(s: float) -> OrbitProblem:
-        if s not in problems:
-            if len(problems) > 8:
-                problems.clear()
-            problems[s] = OrbitProblem(replace_path(params, path, p0 + s * span *
-                                                    np.sign(target - p0 or 1.0)))
-        return problems[s]
-
     g = np.asarray(guess, dtype=float)
     u0 = unknowns_of(g) if g.size == 12 else g
-    start = find_orbit(prob(0.0).params, u0, analyse=False)
-    if not start.converged:
-        return ContinuedOrbit(ArclengthResult("start_failed", (), start.message), None, params)
-    s_end = abs(target - p0) / span
-
-    def value(s):
-        return p0 + s * span * np.sign(target - p0 or 1.0)
-
-    branch = pseudo_arclength(
-        lambda u, s: prob(s).residual(u), lambda u, s: prob(s).jacobian(u),
-        unknowns_of(start.touchdown_state), 0.0, s_end, scale=SCALE, ds=ds, ds_max=ds_max,
-        max_steps=max_steps, p_range=(-0.05 * s_end - 1e-9, 1.05 * s_end + 1e-9),
-        progress=(None if progress is None else
-                  (lambda m: progress(f"{path}: {m}"))),
-        on_point=(None if on_point is None else (lambda s, u: on_point(value(s), u))))
+    branch, _ = _walk(lambda v: replace_path(params, path, v), u0, p0, float(target), ds=ds,
+                      ds_max=ds_max, max_steps=max_steps, progress=progress,
+                      on_point=on_point, label=path)
     target_params = replace_path(params, path, target)
-    if branch.status != "completed":
+    if branch.status is not ArclengthStatus.COMPLETED:
         return ContinuedOrbit(branch, None, target_params)
     return ContinuedOrbit(branch, find_orbit(target_params, branch.end.u), target_params)
+
+
+# ------------------------------------------------------------------ far from the cache
+
+def _numbers(p: Params, prefix="") -> dict:
+    """{dotted path: value} of every numeric leaf (SI units), and the other leaves."""
+    out = {}
+    for f in dataclasses.fields(p):
+        if f.name in ("cases", "source"):
+            continue
+        v = getattr(p, f.name)
+        key = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(v):
+            out.update(_numbers(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _differences(a: Params, b: Params):
+    """(numeric paths that differ, other paths that differ, except the body's name)."""
+    na, nb = _numbers(a), _numbers(b)
+    num = [k for k in na if _is_number(na[k]) and na[k] != nb[k]]
+    other = [k for k in na if not _is_number(na[k]) and na[k] != nb[k] and k != "body.name"]
+    return num, other
+
+
+def interpolate_params(a: Params, b: Params, s: float) -> Params:
+    """``a`` with every numeric field moved to ``(1 - s) a + s b`` (all together, so that
+    constraints such as the body's fractions summing to 1 hold on the way); the other
+    fields must agree (the body's name and the cases are ``b``'s)."""
+    num, other = _differences(a, b)
+    if other:
+        raise ValueError(f"cannot interpolate: {', '.join(other)} differ")
+
+    def rec(x, y, prefix):
+        changes = {}
+        for f in dataclasses.fields(x):
+            if f.name in ("cases", "source"):
+                continue
+            vx, vy = getattr(x, f.name), getattr(y, f.name)
+            key = f"{prefix}{f.name}"
+            if dataclasses.is_dataclass(vx):
+                sub = rec(vx, vy, key + ".")
+                if sub is not vx:
+                    changes[f.name] = sub
+            elif key in num:
+                changes[f.name] = float((1.0 - s) * vx + s * vy)
+            elif key == "body.name" and vx != vy:
+                changes[f.name] = vy
+        return dataclasses.replace(x, **changes) if changes else x
+
+    return dataclasses.replace(rec(a, b, ""), cases=b.cases, source=b.source)
+
+
+def _distance(a: Params, b: Params) -> float:
+    na, nb = _numbers(a), _numbers(b)
+    num, other = _differences(a, b)
+    if other:
+        return math.inf
+    return math.sqrt(sum(((na[k] - nb[k]) / max(abs(na[k]), abs(nb[k]))) ** 2 for k in num))
+
+
+def nearest_cached(target: Params):
+    """(name, params, touchdown state) of the cached orbit nearest to ``target`` among the
+    shipped cases (cache entries whose parameters are known), or None."""
+    from ..params import load_params
+    from .cache import load_cache, params_digest
+    entries = load_cache()
+    by_digest = {e["params_digest"]: (k, e) for k, e in entries.items()}
+    best = None
+    base = load_params()
+    for name in base.cases:
+        p = base.case(name)
+        hit = by_digest.get(params_digest(p))
+        if hit is None:
+            continue
+        d = _distance(p, target)
+        if best is None or d < best[0]:
+            best = (d, hit[0], p, np.array(hit[1]["touchdown_state"]))
+    return None if best is None or not math.isfinite(best[0]) else best[1:]
+
+
+def continue_from_nearest(target: Params, progress: Callable[[str], None] | None = None, *,
+                          ds: float = 0.1, ds_max: float = 0.34,
+                          max_steps: int = 80) -> ContinuedOrbit | None:
+    """The orbit at ``target`` by continuation from the nearest cached orbit along the
+    straight line in parameter space; None when no cached orbit can be interpolated to it."""
+    near = nearest_cached(target)
+    if near is None:
+        return None
+    name, start, x0 = near
+    say = progress or (lambda m: None)
+    num, _ = _differences(start, target)
+    say(f"continuing cached orbit {name!r} to the target along s in [0, 1] "
+        f"({len(num)} parameters: {', '.join(num[:6])}{', ...' if len(num) > 6 else ''})")
+    branch, _ = _walk(lambda s: interpolate_params(start, target, s), unknowns_of(x0), 0.0,
+                      1.0, ds=ds, ds_max=ds_max, max_steps=max_steps, progress=say,
+                      on_point=None, label=f"from {name}")
+    if branch.status is not ArclengthStatus.COMPLETED:
+        return ContinuedOrbit(branch, None, target)
+    return ContinuedOrbit(branch, find_orbit(target, branch.end.u), target)

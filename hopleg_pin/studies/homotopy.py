@@ -1,9 +1,11 @@
 """Finding the first orbit: from an easy start to the requested parameters.
 
 A *route* starts where the orbit is easy to find, converges it, and then moves the
-parameters to the requested ones in stages, each converged orbit the guess for the next
-(natural continuation with a secant predictor and step halving, every step checkpointed).
-``first_orbit`` tries ``DEFAULT_ROUTES`` in order:
+parameters to the requested ones in stages, each stage walked by the continuation walker
+(pseudo-arclength in the stage's s from 0 to 1, every converged point checkpointed).
+``first_orbit`` first continues the nearest cached orbit along the straight line in
+parameter space (:func:`.continuation.continue_from_nearest`), then tries ``DEFAULT_ROUTES``
+in order:
 
 - ``SIM_ROUTE``: no stages. Under the default reading (Pi_A without the wheel's spin) the
   orbits of cases A, B and C are attractors: 60 hops simulated from the default touchdown
@@ -27,20 +29,23 @@ import json
 import math
 import os
 from dataclasses import dataclass, field
+from enum import Enum
 from pathlib import Path
 from typing import Callable, Sequence
 
 import numpy as np
 
-from ..analysis import ShootingResult, ShootingStatus, continuation, newton_solve
+from ..analysis import ArclengthStatus, pseudo_arclength
 from ..body.leg import Leg
 from ..hybrid.simulate import default_touchdown_state, simulate
 from ..params import Params, replace_path
 from .cache import params_digest
-from .orbit import SCALE, OrbitProblem, OrbitResult, find_orbit, unknowns_of
+from .continuation import OrbitBranch, continue_from_nearest
+from .orbit import SCALE, OrbitResult, find_orbit, unknowns_of
 
 __all__ = ["Route", "SIM_ROUTE", "PPI_ROUTE", "HOLD_ROUTE", "KV_ROUTE", "DEFAULT_ROUTES",
            "HOLD_START", "first_orbit", "start_guess", "HomotopyStep", "HomotopyResult",
+           "HomotopyStatus",
            "homotopy_orbit", "params_at", "default_checkpoint"]
 
 
@@ -93,19 +98,48 @@ def params_at(target: Params, stage: int, s: float,
 
 @dataclass(frozen=True)
 class HomotopyStep:
+    """A converged point of a stage's walk (what the walker spent on it)."""
+
     stage: int
     s: float
     converged: bool
     iterations: int
     residual_norm: float
+    periods: int = 0
+    failed_steps: int = 0
+
+
+class HomotopyStatus(Enum):
+    CONVERGED = "converged"
+    STEP_FAILED = "homotopy step failed"   # a stage's walk ended before s = 1
+    NO_START = "no start"                  # the route's start could not be converged
+    NOT_CONVERGED = "not converged"        # Newton at the target itself failed
 
 
 @dataclass(frozen=True)
 class HomotopyResult:
-    status: str                 # 'converged', 'homotopy step failed at ...', 'no start'
+    """``orbit``: at the target when converged; after a failed stage, the last converged
+    point of the path (at *other* parameters: ``orbit.params``). ``failed_stage`` (1-based)
+    and ``failed_at`` (its s) say where a walk ended."""
+
+    status: HomotopyStatus
     orbit: OrbitResult | None
     steps: tuple[HomotopyStep, ...] = field(default_factory=tuple)
     message: str = ""
+    failed_stage: int | None = None
+    failed_at: float | None = None
+    route: str = ""
+
+    @property
+    def converged(self) -> bool:
+        return self.status is HomotopyStatus.CONVERGED
+
+    def describe(self) -> str:
+        """One line: the status and, after a failed stage, where."""
+        if self.status is HomotopyStatus.STEP_FAILED:
+            return (f"{self.status.value} at stage {self.failed_stage}, "
+                    f"s={self.failed_at:.4g}")
+        return self.status.value
 
 
 def default_checkpoint(target: Params) -> Path:
@@ -156,30 +190,45 @@ def start_guess(p: Params, hops: int, must_settle: bool = True) -> np.ndarray:
 
 
 def first_orbit(target: Params, *, routes: Sequence[Route] = DEFAULT_ROUTES,
-                checkpoint: Path | None = None,
+                checkpoint: Path | None = None, from_nearest: bool = True,
                 progress: Callable[[str], None] | None = None) -> HomotopyResult:
-    """The first route of ``routes`` that converges at ``target`` (its result), else the
-    last route's failure, its message listing why each route failed."""
+    """The orbit at ``target``: continued from the nearest cached orbit along the straight
+    line in parameter space (``from_nearest``), else by the first route of ``routes`` that
+    converges; else the last route's failure, its message listing why each try failed."""
     say = progress or (lambda msg: None)
     failures = []
+    if from_nearest:
+        c = continue_from_nearest(target, say)
+        if c is not None and c.reached:
+            pts = c.branch.points
+            return HomotopyResult(HomotopyStatus.CONVERGED, c.orbit, tuple(
+                HomotopyStep(0, q.p, True, q.iterations, q.residuals[-1] if q.residuals
+                             else 0.0, q.evaluations, q.failed_steps) for q in pts),
+                route="nearest")
+        if c is not None:
+            failures.append(f"from the nearest cached orbit: {c.branch.status.value} "
+                            f"({c.branch.message})")
+            say(failures[-1])
     res = None
     for route in routes:
         say(f"orbit: route {route.name!r}")
         res = homotopy_orbit(target, route=route, checkpoint=checkpoint, progress=say)
-        if res.status == "converged":
+        if res.converged:
             return res
-        failures.append(f"route {route.name!r}: {res.status}"
+        failures.append(f"route {route.name!r}: {res.describe()}"
                         + (f" ({res.message})" if res.message else ""))
         say(failures[-1])
+    if res is None:
+        return HomotopyResult(HomotopyStatus.NO_START, None, (), "; ".join(failures))
     return dataclasses.replace(res, message="; ".join(failures))
 
 
 def homotopy_orbit(target: Params, *, route: Route = PPI_ROUTE,
                    guess: np.ndarray | None = None, checkpoint: Path | None = None,
                    progress: Callable[[str], None] | None = None) -> HomotopyResult:
-    """Converge the orbit at the route's start, then move stage by stage to ``target``.
+    """Converge the orbit at the route's start, then walk stage by stage to ``target``.
 
-    With ``checkpoint`` every converged step is saved there and a later call for the same
+    With ``checkpoint`` every converged point is saved there and a later call for the same
     target and route resumes from the last one (an interruption loses at most one step).
     """
     say = progress or (lambda msg: None)
@@ -198,36 +247,46 @@ def homotopy_orbit(target: Params, *, route: Route = PPI_ROUTE,
             g = start_guess(p0, route.start_hops, route.start_must_settle) if guess is None \
                 else np.asarray(guess, dtype=float)
         except RuntimeError as e:
-            return HomotopyResult("no start", None, (), str(e))
+            return HomotopyResult(HomotopyStatus.NO_START, None, (), str(e), route=route.name)
         u = unknowns_of(g) if g.size == 12 else g
-    for stage in range(first_stage, len(route.stages)):
-        def solve_at(s: float, guess_u: np.ndarray, stage=stage) -> ShootingResult:
-            prob = OrbitProblem(params_at(target, stage, s, route.stages))
-            sol = newton_solve(prob.residual, guess_u, jacobian=prob.jacobian, scale=SCALE,
-                               tol=1e-9, max_iter=12)
-            ok = sol.status == ShootingStatus.CONVERGED
-            steps.append(HomotopyStep(stage, s, ok, sol.iterations, float(sol.residual_norm)))
-            if ok:
-                _save_checkpoint(checkpoint, target, route, stage, s, sol.u)
-            say(f"homotopy stage {stage + 1}/{len(route.stages)} s={s:.4f}: "
-                f"{sol.status.value}, |r|={sol.residual_norm:.2e}, {sol.iterations} it")
-            return sol
-
+    n = len(route.stages)
+    for stage in range(first_stage, n):
         s0 = s_from if stage == first_stage else 0.0
-        grid = np.linspace(0.0, 1.0, route.steps_per_stage + 1)
-        grid = np.concatenate([[s0], grid[grid > s0]])
-        cont = continuation(solve_at, grid, u, secant=True,
-                            min_step=1.0 / (64 * route.steps_per_stage))
-        if cont.status.value != "completed":
-            orbit = None
-            if cont.points:
-                last = cont.points[-1]
-                orbit = find_orbit(params_at(target, stage, last.p, route.stages), last.u)
-            return HomotopyResult(f"homotopy step failed at stage {stage + 1}, "
-                                  f"s={cont.failed_at:.4g}", orbit, tuple(steps), cont.message)
-        u = cont.points[-1].u
-        if stage + 1 < len(route.stages):
+        orbit = OrbitBranch(lambda s, stage=stage: params_at(target, stage, s, route.stages))
+        start = orbit.solve(u, s0)
+        if not start.converged:
+            return HomotopyResult(HomotopyStatus.NO_START if stage == 0 and s0 == 0.0 else
+                                  HomotopyStatus.STEP_FAILED, None, tuple(steps),
+                                  f"Newton at stage {stage + 1}, s={s0:.4g}: "
+                                  f"{start.status.value} {start.message}", stage + 1, s0,
+                                  route.name)
+
+        def on_point(q, stage=stage):
+            steps.append(HomotopyStep(stage, q.p, True, q.iterations,
+                                      q.residuals[-1] if q.residuals else 0.0,
+                                      q.evaluations, q.failed_steps))
+            _save_checkpoint(checkpoint, target, route, stage, q.p, q.u)
+            say(f"homotopy stage {stage + 1}/{n} s={q.p:.4f}: {q.iterations} corrector "
+                f"steps, {q.evaluations} periods")
+
+        h = 1.0 / route.steps_per_stage
+        walk = pseudo_arclength(orbit.F, start.u, s0, p_end=1.0, scale=SCALE, p_scale=1.0,
+                                ds=2 * h, ds_min=h / 64, ds_max=8 * h,
+                                max_steps=20 * route.steps_per_stage, F_p=orbit.F_p,
+                                on_point=on_point)
+        if walk.status is not ArclengthStatus.COMPLETED:
+            last = walk.end
+            orbit_last = None
+            if last is not None:
+                orbit_last = find_orbit(params_at(target, stage, last.p, route.stages), last.u)
+            at = last.p if last is not None else s0
+            return HomotopyResult(HomotopyStatus.STEP_FAILED, orbit_last, tuple(steps),
+                                  f"{walk.status.value}: {walk.message}", stage + 1, at,
+                                  route.name)
+        u = walk.end.u
+        if stage + 1 < n:
             _save_checkpoint(checkpoint, target, route, stage + 1, 0.0, u)
     orbit = find_orbit(target, u)
-    return HomotopyResult("converged" if orbit.converged else orbit.status, orbit,
-                          tuple(steps), "")
+    return HomotopyResult(HomotopyStatus.CONVERGED if orbit.converged else
+                          HomotopyStatus.NOT_CONVERGED, orbit, tuple(steps),
+                          "" if orbit.converged else orbit.message, route=route.name)

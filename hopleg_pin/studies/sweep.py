@@ -1,16 +1,23 @@
-"""One-parameter studies of the orbit: continue it over a grid, with stability at each point.
+"""One-parameter studies of the orbit: walk its branch over a range, stability at each point.
 
 ``sweep(params, "control.Kv", lo, hi, step, guess)`` converges the orbit at the parameter's
-own value, then walks the grid up to ``hi`` and down to ``lo`` by natural continuation (a
-secant predictor from the last two points; a failed grid step is bisected up to
-``max_halvings`` times, the converged intermediate points kept). Every converged point gets its
-Floquet multipliers and indicators (one variational period). A direction ends where Newton
-finds no orbit; the result says where and why. The paper's Figure 7 (v against K_v), the
-columns of its Figure 8 and its Figure 9 (indicators against E0) are such sweeps.
+own value, then walks the branch by pseudo-arclength (:func:`..analysis.pseudo_arclength`,
+the one walker) up and down from it until the walk leaves [lo, hi]. The walk lands on the
+grid values ``value0 + k step`` (points of kind ``grid``; a grid value jumped over near a fold
+is polished by Newton at that exact value) and keeps the points it made between them (kind
+``extra``). A fold of the branch is passed, so a grid value can have several orbits. Every
+point gets its Floquet multipliers, event signature and indicators from the variational run
+of its last corrector step (no extra period). A direction ends where the walk leaves the
+range or the corrector fails down to the smallest step; the result says where and why.
+Between consecutive points the stability changes, branch folds and event-order changes are
+located on the branch to 1e-6 in the parameter and classified
+(:func:`..analysis.locate_bifurcations`).
 
-Points are appended to a :class:`PointStore` as they are found (one CSV row each, flushed),
-so an interrupted sweep resumes from the last point of each direction; how a direction
-ended is recorded too, so a finished direction is not walked again.
+Each direction is a pure function of (params, path, grid, start point) -> records
+(:func:`sweep_direction`), so the two can run in separate processes. Points are appended to a
+:class:`PointStore` as they are found (one CSV row each, flushed), so an interrupted sweep
+resumes from the last point of each direction; how a direction ended and its bifurcations
+are recorded too, so a finished direction is not walked again.
 """
 
 from __future__ import annotations
@@ -19,18 +26,24 @@ import csv
 import io
 import json
 import math
-from dataclasses import dataclass, field
+import time
+from dataclasses import dataclass
+from enum import Enum
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
+from ..analysis import (ArclengthPoint, ArclengthStatus, Bifurcation, BifurcationType,
+                        BranchPoint, BranchSolver, PointKind, locate_bifurcations,
+                        pseudo_arclength)
 from ..params import Params, params_to_dict, replace_path
 from .cache import params_digest
-from .continuation import get_path
-from .orbit import OrbitResult, find_orbit, orbit_indicators
+from .continuation import OrbitBranch, get_path
+from .orbit import SCALE, orbit_indicators, unknowns_of
 
-__all__ = ["SweepPoint", "SweepResult", "PointStore", "sweep", "crossings", "INDICATORS"]
+__all__ = ["SweepPoint", "SweepResult", "DirectionResult", "SweepStatus", "PointStore",
+           "sweep", "sweep_direction", "grid_values", "crossings", "INDICATORS"]
 
 #: indicator columns of a sweep point (name -> unit), from the orbit's hop record
 INDICATORS = {
@@ -41,9 +54,31 @@ INDICATORS = {
 }
 
 
+#: columns added after the first sweeps (at the end of a row): how the walk made the point
+WALK_COLUMNS = ("kind", "iterations", "periods", "plain_periods", "failed_steps", "seconds",
+                "dp_ds", "events", "multipliers")
+
+
+def _multipliers_text(ms) -> str:
+    return ";".join(f"{z.real:.12g},{z.imag:.12g}" for z in ms)
+
+
+def _multipliers_of(text: str) -> tuple[complex, ...]:
+    return tuple(complex(*map(float, m.split(","))) for m in text.split(";") if m)
+
+
+class SweepStatus(Enum):
+    COMPLETED = "completed"
+    START_FAILED = "start_failed"
+
+
 @dataclass(frozen=True)
 class SweepPoint:
-    """A converged orbit of the sweep at ``value`` of the swept parameter (SI units)."""
+    """A converged orbit of the sweep at ``value`` of the swept parameter (SI units), and
+    what the walk spent on it: corrector ``iterations``, variational ``periods``,
+    ``plain_periods`` (for dF/dp) and ``failed_steps`` (corrector tries given up before
+    it), ``seconds`` of wall time. ``dp_ds``: the p component of the branch tangent (None
+    for a polished grid point); ``events``: the event names of its period."""
 
     value: float
     direction: int                      # +1 walking up, -1 walking down, 0 the start
@@ -51,23 +86,62 @@ class SweepPoint:
     spectral_radius: float
     indicators: dict
     touchdown_state: tuple              # pre-impact [q, v], paper coordinates
+    kind: PointKind = PointKind.TARGET
+    iterations: int = 0
+    periods: int = 0
+    plain_periods: int = 0
+    failed_steps: int = 0
+    seconds: float = 0.0
+    dp_ds: float | None = None
+    events: tuple[str, ...] = ()
+    multipliers: tuple[complex, ...] = ()
 
     def row(self) -> dict:
         r = dict(value=self.value, direction=self.direction, stable=int(self.stable),
                  spectral_radius=self.spectral_radius, **self.indicators)
         r.update({f"x{i}": v for i, v in enumerate(self.touchdown_state)})
+        r.update(kind=self.kind.value, iterations=self.iterations, periods=self.periods,
+                 plain_periods=self.plain_periods, failed_steps=self.failed_steps,
+                 seconds=round(self.seconds, 4),
+                 dp_ds="" if self.dp_ds is None else self.dp_ds,
+                 events=" ".join(self.events), multipliers=_multipliers_text(self.multipliers))
         return r
 
     @classmethod
     def from_row(cls, r: dict) -> "SweepPoint":
+        walk = {}
+        if r.get("kind"):
+            walk = dict(kind=PointKind(r["kind"]), iterations=int(r["iterations"]),
+                        periods=int(r["periods"]), plain_periods=int(r["plain_periods"]),
+                        failed_steps=int(r["failed_steps"]), seconds=float(r["seconds"]),
+                        dp_ds=float(r["dp_ds"]) if r["dp_ds"] not in ("", None) else None,
+                        events=tuple((r["events"] or "").split()),
+                        multipliers=_multipliers_of(r["multipliers"] or ""))
         return cls(float(r["value"]), int(r["direction"]), bool(int(r["stable"])),
                    float(r["spectral_radius"]), {k: float(r[k]) for k in INDICATORS},
-                   tuple(float(r[f"x{i}"]) for i in range(12)))
+                   tuple(float(r[f"x{i}"]) for i in range(12)), **walk)
+
+    def branch_point(self) -> BranchPoint:
+        return BranchPoint(self.value, unknowns_of(np.array(self.touchdown_state)),
+                           self.spectral_radius, self.events, self.dp_ds)
+
+
+@dataclass(frozen=True)
+class DirectionResult:
+    """One direction of a sweep: its new points in the order of the walk, how it ended,
+    the bifurcations located along it (from the start point on)."""
+
+    name: str
+    points: tuple[SweepPoint, ...]
+    end: str
+    status: ArclengthStatus | None
+    bifurcations: tuple[Bifurcation, ...] = ()
 
 
 @dataclass(frozen=True)
 class SweepResult:
-    """All converged points (sorted by value) and how each direction ended."""
+    """All converged points along the branch (the down walk reversed, the start, the up
+    walk: sorted by value where the branch has no fold) and how each direction ended."""
 
     path: str
     start_value: float
@@ -76,22 +150,46 @@ class SweepResult:
     stability_boundaries: tuple[float, ...] = ()   # values where the radius crosses 1
     zero_velocity: tuple[float, ...] = ()          # values where the mean velocity is 0
     feasibility_boundaries: tuple[float, ...] = ()  # values where min z_B crosses 0
-    status: str = "completed"           # or "start failed: ..."
+    status: SweepStatus = SweepStatus.COMPLETED
+    message: str = ""
+    bifurcations: tuple[dict, ...] = ()  # located: value, type, multipliers, direction, ...
+
+    @property
+    def grid_points(self) -> tuple[SweepPoint, ...]:
+        return tuple(p for p in self.points if p.kind is not PointKind.EXTRA)
+
+    def profile(self) -> dict:
+        """Per walked point (the start aside): averages of what it cost."""
+        pts = [p for p in self.points if p.direction != 0]
+        if not pts:
+            return dict(points=0)
+        n = len(pts)
+        return dict(points=n, seconds_per_point=sum(p.seconds for p in pts) / n,
+                    iterations_per_point=sum(p.iterations for p in pts) / n,
+                    variational_periods_per_point=sum(p.periods for p in pts) / n,
+                    plain_periods_per_point=sum(p.plain_periods for p in pts) / n,
+                    failed_steps=sum(p.failed_steps for p in pts),
+                    grid_points=sum(p.kind is PointKind.TARGET for p in pts),
+                    extra_points=sum(p.kind is PointKind.EXTRA for p in pts))
 
     def summary(self) -> dict:
         stable = [p.value for p in self.points if p.stable]
-        return dict(path=self.path, start_value=self.start_value, status=self.status,
-                    points=len(self.points), ends=self.ends,
-                    value_range=[self.points[0].value, self.points[-1].value]
-                    if self.points else None,
+        vals = [p.value for p in self.points]
+        return dict(path=self.path, start_value=self.start_value, status=self.status.value,
+                    message=self.message, points=len(self.points), ends=self.ends,
+                    value_range=[min(vals), max(vals)] if vals else None,
                     stable_range=[min(stable), max(stable)] if stable else None,
                     stability_boundaries=list(self.stability_boundaries),
                     zero_velocity=list(self.zero_velocity),
-                    feasibility_boundaries=list(self.feasibility_boundaries))
+                    feasibility_boundaries=list(self.feasibility_boundaries),
+                    bifurcations=list(self.bifurcations),
+                    folds=[b["value"] for b in self.bifurcations
+                           if b["type"] == BifurcationType.BRANCH_FOLD.value],
+                    profile=self.profile())
 
 
 def crossings(values, f) -> tuple[float, ...]:
-    """Linear interpolation of the zeros of f between consecutive sorted values."""
+    """Linear interpolation of the zeros of f between consecutive values (in walk order)."""
     out = []
     for (a, fa), (b, fb) in zip(zip(values, f), zip(values[1:], f[1:])):
         if fa == 0.0:
@@ -102,9 +200,10 @@ def crossings(values, f) -> tuple[float, ...]:
 
 
 class PointStore:
-    """A sweep's points in ``DIR/points.csv`` (appended and flushed one by one) and its
-    definition in ``DIR/sweep.json``; reopening the same sweep resumes it, another sweep in
-    the same directory is refused."""
+    """A sweep's points in ``DIR/points.csv`` (appended and flushed one by one), its
+    definition in ``DIR/sweep.json``, how each direction ended (``ends.json``) and its located
+    bifurcations (``bifurcations.json``); reopening the same sweep resumes it, another sweep
+    in the same directory is refused."""
 
     def __init__(self, directory: Path, params: Params, path: str, lo: float, hi: float,
                  step: float):
@@ -114,7 +213,7 @@ class PointStore:
         self.csv = self.dir / "points.csv"
         self.meta_file = self.dir / "sweep.json"
         self._fields = ["value", "direction", "stable", "spectral_radius", *INDICATORS,
-                        *(f"x{i}" for i in range(12))]
+                        *(f"x{i}" for i in range(12)), *WALK_COLUMNS]
 
     def open(self) -> list[SweepPoint]:
         """Create the directory or check that it holds this sweep; the points so far."""
@@ -127,9 +226,7 @@ class PointStore:
                                  f"step {old.get('step')}, parameters {old.get('params_digest')})"
                                  f"; allowed: a new directory or the same sweep to resume it")
         else:
-            tmp = self.meta_file.with_name(self.meta_file.name + ".part")
-            tmp.write_text(json.dumps(self.meta, indent=2) + "\n")
-            tmp.replace(self.meta_file)
+            _write_json(self.meta_file, self.meta)
         if not self.csv.exists():
             with self.csv.open("w", newline="") as fh:
                 csv.DictWriter(fh, self._fields).writeheader()
@@ -140,11 +237,22 @@ class PointStore:
             self.csv.write_bytes(raw[:raw.rfind(b"\n") + 1])
         points = []
         with self.csv.open(newline="") as fh:
-            for r in csv.DictReader(fh):
+            reader = csv.DictReader(fh)
+            for r in reader:
                 try:
                     points.append(SweepPoint.from_row(r))
                 except (KeyError, TypeError, ValueError):
                     break  # a row cut short by a kill: the sweep recomputes it
+            header = reader.fieldnames or []
+        if header != self._fields:
+            # a store from before the walk columns: rewrite it with them (same points)
+            tmp = self.csv.with_name(self.csv.name + ".part")
+            with tmp.open("w", newline="") as fh:
+                w = csv.DictWriter(fh, self._fields)
+                w.writeheader()
+                for p in points:
+                    w.writerow(p.row())
+            tmp.replace(self.csv)
         return points
 
     def ends(self) -> dict:
@@ -153,10 +261,15 @@ class PointStore:
         return json.loads(f.read_text()) if f.exists() else {}
 
     def set_end(self, direction: str, message: str) -> None:
-        f = self.dir / "ends.json"
-        tmp = f.with_name(f.name + ".part")
-        tmp.write_text(json.dumps(dict(self.ends(), **{direction: message}), indent=2) + "\n")
-        tmp.replace(f)
+        _write_json(self.dir / "ends.json", dict(self.ends(), **{direction: message}))
+
+    def bifurcations(self) -> dict:
+        f = self.dir / "bifurcations.json"
+        return json.loads(f.read_text()) if f.exists() else {}
+
+    def set_bifurcations(self, direction: str, items: list) -> None:
+        _write_json(self.dir / "bifurcations.json",
+                    dict(self.bifurcations(), **{direction: items}))
 
     def add(self, p: SweepPoint) -> None:
         buf = io.StringIO()
@@ -167,25 +280,110 @@ class PointStore:
 
     def write_result(self, result: SweepResult, params: Params) -> Path:
         out = self.dir / "result.json"
-        tmp = out.with_name(out.name + ".part")
-        tmp.write_text(json.dumps(dict(result.summary(), parameters=params_to_dict(params)),
-                                  indent=2) + "\n")
-        tmp.replace(out)
+        _write_json(out, dict(result.summary(), parameters=params_to_dict(params)))
         return out
 
 
-def _point(res: OrbitResult, value: float, direction: int) -> SweepPoint:
-    ind = orbit_indicators(res.hop)
-    return SweepPoint(float(value), direction, bool(res.stable), float(res.spectral_radius),
-                      {k: float(ind[k]) for k in INDICATORS},
-                      tuple(float(x) for x in res.touchdown_state))
+def _write_json(path: Path, data) -> None:
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(json.dumps(data, indent=2, default=float) + "\n")
+    tmp.replace(path)
+
+
+def grid_values(v0: float, lo: float, hi: float, step: float) -> list[float]:
+    """``v0 + k step`` within [lo, hi], ascending."""
+    k_lo = int(math.floor((v0 - lo) / step + 1e-9))
+    k_hi = int(math.floor((hi - v0) / step + 1e-9))
+    return [round(v0 + k * step, 12) for k in range(-k_lo, k_hi + 1)]
+
+
+def _sweep_point(pt: ArclengthPoint, direction: int) -> SweepPoint:
+    info = pt.info
+    data = info.data
+    ind = orbit_indicators(data.hop) if data.hop is not None else {}
+    return SweepPoint(float(pt.p), direction, bool(data.floquet.stable),
+                      float(data.floquet.spectral_radius),
+                      {k: float(ind.get(k, math.nan)) for k in INDICATORS},
+                      tuple(float(x) for x in data.touchdown_state), pt.kind, pt.iterations,
+                      pt.evaluations, pt.fp_evaluations, pt.failed_steps, pt.seconds,
+                      None if pt.tangent is None else float(pt.tangent[-1]),
+                      tuple(info.signature), tuple(info.multipliers))
+
+
+def _p_scale(lo: float, hi: float, step: float) -> float:
+    """The parameter's unit in the arclength metric: a quarter of the range."""
+    return max(hi - lo, 4.0 * step) / 4.0
+
+
+def _say_point(say, path, pt: SweepPoint) -> None:
+    say(f"{path} = {pt.value:g}: radius {pt.spectral_radius:.4f}"
+        f"{'' if pt.stable else ' (unstable)'}, v {pt.indicators['mean_velocity']:+.3f}"
+        f"{' (extra)' if pt.kind is PointKind.EXTRA else ''}")
+
+
+def _solver(orbit: OrbitBranch, p_scale: float) -> BranchSolver:
+    return BranchSolver(orbit.F, F_p=orbit.F_p, scale=SCALE, p_scale=p_scale, tol=1e-9,
+                        hook=orbit.info)
+
+
+def sweep_direction(params: Params, path: str, lo: float, hi: float, step: float,
+                    start: SweepPoint, name: str, *, resume: tuple[SweepPoint, ...] = (),
+                    on_point: Callable[[SweepPoint], None] | None = None,
+                    progress: Callable[[str], None] | None = None,
+                    locate: bool = True) -> DirectionResult:
+    """Walk the branch from ``start`` (``name``: "up" or "down"; ``resume``: the points
+    this direction already made, in walk order) until it leaves [lo, hi]; then locate the
+    bifurcations between its consecutive points (start included)."""
+    say = progress or (lambda m: None)
+    sign = +1 if name == "up" else -1
+    orbit = OrbitBranch(lambda v: replace_path(params, path, v))
+    grid = grid_values(start.value, lo, hi, step)
+    ps = _p_scale(lo, hi, step)
+    chain = [start, *resume]
+    last = chain[-1]
+    previous = None
+    if len(chain) >= 2:
+        previous = (unknowns_of(np.array(chain[-2].touchdown_state)), chain[-2].value)
+    new: list[SweepPoint] = []
+
+    def record(apt: ArclengthPoint) -> None:
+        if apt.kind is PointKind.START:
+            return
+        sp = _sweep_point(apt, sign)
+        new.append(sp)
+        if on_point is not None:
+            on_point(sp)
+        _say_point(say, path, sp)
+
+    res = pseudo_arclength(
+        orbit.F, unknowns_of(np.array(last.touchdown_state)), last.value, direction=sign,
+        bounds=(lo, hi), targets=grid, scale=SCALE, p_scale=ps, ds=step / ps,
+        ds_min=step / ps / 64, ds_max=4 * step / ps, max_steps=8 * len(grid) + 40,
+        F_p=orbit.F_p, hook=orbit.info, previous=previous, on_point=record,
+        progress=lambda m: say(f"{path}: {name}: {m}") if "corrector" in m or "fold" in m
+        or "polished" in m else None)
+    if res.status is ArclengthStatus.COMPLETED:
+        end = res.message
+    else:
+        at = (new or chain)[-1].value
+        end = f"no orbit beyond {at:g} ({res.status.value}: {res.message})"
+    say(f"{path}: {name}: {end}")
+    bifs: tuple[Bifurcation, ...] = ()
+    if locate:
+        bifs = locate_bifurcations([q.branch_point() for q in (*chain, *new)],
+                                   _solver(orbit, ps))
+        for b in bifs:
+            say(f"{path}: {name}: {b.type.value} at {b.value:.7g}"
+                f"{'' if b.located else ' (not located to tolerance)'}")
+    return DirectionResult(name, tuple(new), end, res.status, bifs)
 
 
 def sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *,
-          store: PointStore | None = None, max_halvings: int = 3,
+          store: PointStore | None = None, directions=("up", "down"),
           progress: Callable[[str], None] | None = None) -> SweepResult:
-    """Continue the orbit of ``params`` (``guess``: a touchdown state near it) over the grid
-    ``value0 + k step`` within [lo, hi] of the parameter ``path`` (dotted, SI units)."""
+    """Walk the branch of the orbit of ``params`` (``guess``: a touchdown state near it)
+    over [lo, hi] of the parameter ``path`` (dotted, SI units), landing on the grid
+    ``value0 + k step``; ``directions``: which walks to make ("up", "down")."""
     say = progress or (lambda m: None)
     v0 = get_path(params, path)
     if not (step > 0 and math.isfinite(step)):
@@ -193,6 +391,9 @@ def sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *
     if not (lo <= v0 <= hi):
         raise ValueError(f"{path}: the start value {v0:g} is outside [{lo:g}, {hi:g}]; "
                          f"allowed: lo <= start <= hi")
+    bad = [d for d in directions if d not in ("up", "down")]
+    if bad:
+        raise ValueError(f"directions: {bad[0]!r}; allowed: 'up', 'down'")
     done = store.open() if store is not None else []
 
     def record(p: SweepPoint) -> None:
@@ -200,69 +401,50 @@ def sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *
         if store is not None:
             store.add(p)
 
-    def solve(value: float, g) -> OrbitResult | None:
-        try:
-            return find_orbit(replace_path(params, path, value), g, max_iter=12)
-        except (ArithmeticError, RuntimeError, np.linalg.LinAlgError) as e:
-            # a failure of the analysis at a degenerate orbit (e.g. a grazing event): this
-            # grid point has no usable orbit; the walk bisects or ends here
-            say(f"{path} = {value:g}: {type(e).__name__}: {e}")
-            return None
-
-    start = [p for p in done if p.direction == 0]
-    if not start:
-        res = solve(v0, guess)
-        if res is None or not res.converged:
-            return SweepResult(path, v0, (), {}, status="start failed: "
-                               f"{'analysis error' if res is None else res.status}")
-        record(_point(res, v0, 0))
-        say(f"{path} = {v0:g}: radius {res.spectral_radius:.4f}, v {res.hop.mean_velocity:+.3f}")
-    ends = {}
+    start = next((p for p in done if p.direction == 0), None)
+    if start is None:
+        t0 = time.perf_counter()
+        orbit = OrbitBranch(lambda v: replace_path(params, path, v))
+        g = np.asarray(guess, dtype=float)
+        sol = orbit.solve(unknowns_of(g) if g.size == 12 else g, v0)
+        if not sol.converged:
+            return SweepResult(path, v0, (), {}, status=SweepStatus.START_FAILED,
+                               message=f"Newton at the start: {sol.status.value} "
+                                       f"{sol.message}")
+        info = orbit.info(sol.u, v0)
+        apt = ArclengthPoint(v0, sol.u, PointKind.TARGET, None, sol.iterations,
+                             orbit.variational_periods, orbit.plain_periods, 0,
+                             seconds=time.perf_counter() - t0, info=info)
+        start = _sweep_point(apt, 0)
+        record(start)
+        _say_point(say, path, start)
+    ends, bifs = {}, {}
     recorded = store.ends() if store is not None else {}
-    for direction, name, bound in ((+1, "up", hi), (-1, "down", lo)):
+    recorded_b = store.bifurcations() if store is not None else {}
+    walks = {}
+    for name in directions:
+        sign = 1 if name == "up" else -1
+        mine = [p for p in done if p.direction == sign]
         if name in recorded:
             ends[name] = recorded[name]
+            bifs[name] = recorded_b.get(name, [])
+            walks[name] = mine
             continue
-        mine = sorted((p for p in done if p.direction in (0, direction)),
-                      key=lambda p: direction * p.value)
-        n_max = int(math.floor(abs(bound - v0) / step + 1e-9))
-        grid = [round(v0 + direction * k * step, 12) for k in range(1, n_max + 1)]
-        grid = [g for g in grid if direction * (g - mine[-1].value) > 1e-12 * max(1, abs(g))]
-        ends[name] = f"reached {bound:g}"
-        for target in grid:
-            ok, level = False, 0
-            while not ok:
-                last = mine[-1]
-                value = target if level == 0 else last.value + (target - last.value) / 2 ** level
-                g = np.array(last.touchdown_state)
-                if len(mine) >= 2 and mine[-1].value != mine[-2].value:
-                    a, b = mine[-2], mine[-1]
-                    g = g + (np.array(b.touchdown_state) - np.array(a.touchdown_state)) * \
-                        (value - b.value) / (b.value - a.value)
-                res = solve(value, g)
-                if res is not None and res.converged:
-                    pt = _point(res, value, direction)
-                    record(pt)
-                    mine.append(pt)
-                    say(f"{path} = {value:g}: radius {pt.spectral_radius:.4f}"
-                        f"{'' if pt.stable else ' (unstable)'}, "
-                        f"v {pt.indicators['mean_velocity']:+.3f}")
-                    ok, level = level == 0, max(level - 1, 0)
-                elif level < max_halvings:
-                    level += 1
-                else:
-                    why = "analysis error" if res is None else f"Newton: {res.status}"
-                    ends[name] = f"no orbit at {value:g} from {last.value:g} ({why})"
-                    say(f"{path}: {name}: {ends[name]}")
-                    break
-            if not ok:
-                break
+        d = sweep_direction(params, path, lo, hi, step, start, name, resume=tuple(mine),
+                            on_point=record, progress=say)
+        ends[name] = d.end
+        bifs[name] = [dict(b.to_dict(), direction=name) for b in d.bifurcations]
+        walks[name] = [*mine, *d.points]
         if store is not None:
-            store.set_end(name, ends[name])
-    pts = tuple(sorted(done, key=lambda p: p.value))
+            store.set_bifurcations(name, bifs[name])
+            store.set_end(name, d.end)
+    pts = tuple([*reversed(walks.get("down", [])), start, *walks.get("up", [])])
     vals = [p.value for p in pts]
+    bif_list = tuple(sorted((b for n in directions for b in bifs.get(n, [])),
+                            key=lambda b: b["value"]))
     return SweepResult(
         path, v0, pts, ends,
         stability_boundaries=crossings(vals, [p.spectral_radius - 1.0 for p in pts]),
         zero_velocity=crossings(vals, [p.indicators["mean_velocity"] for p in pts]),
-        feasibility_boundaries=crossings(vals, [p.indicators["min_ankle_height"] for p in pts]))
+        feasibility_boundaries=crossings(vals, [p.indicators["min_ankle_height"] for p in pts]),
+        bifurcations=bif_list)

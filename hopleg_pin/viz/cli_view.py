@@ -165,8 +165,8 @@ def studies_orbit_trajectory(leg, *, case: str | None = None, periods: int = 3,
         res = h.orbit
         # a failed homotopy may return the last converged point of its path, at other
         # parameters: that is not this orbit
-        if h.status != "converged" or res is None or not res.converged:
-            raise _UsageError(f"--orbit: no periodic orbit found ({h.status}: {h.message}); "
+        if not h.converged or res is None or not res.converged:
+            raise _UsageError(f"--orbit: no periodic orbit found ({h.describe()}: {h.message}); "
                               f"use --hops N to watch a simulation instead")
     return simulate(leg, hops=periods, x0=res.touchdown_state).trajectory
 

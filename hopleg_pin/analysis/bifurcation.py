@@ -1,0 +1,269 @@
+"""Bifurcations along a branch: located on the branch and classified, leg-agnostic.
+
+Between two consecutive points of a branch (from :func:`.arclength.pseudo_arclength`):
+
+- the spectral radius of the multipliers crosses 1 -> the crossing is located by Brent's
+  method on the branch itself (points re-solved on the chord between the two, Newton with
+  the constraint ``c . (y - y_a) = sigma``), to ``tol_p`` in the parameter, and classified
+  by the critical multiplier (the one nearest the unit circle there): real through +1
+  ``fold``, through -1 ``period_doubling``, a complex pair ``neimark_sacker`` (its angle);
+- ``dp/ds`` changes sign -> ``branch_fold``, located where the tangent's p component is 0;
+- the event signature changes (for a hybrid orbit: the sequence of event names in a period,
+  e.g. a switch meeting lift-off, a grazing) -> ``event_change``, located by bisection.
+
+The problem supplies, through the solver's hook, a :class:`PointInfo` per point (its
+multipliers and its event signature).
+"""
+
+from __future__ import annotations
+
+import cmath
+import math
+from dataclasses import dataclass
+from enum import Enum
+from typing import Sequence
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .arclength import ArclengthPoint, BranchSolver, Correction
+
+__all__ = ["BifurcationType", "PointInfo", "BranchPoint", "Bifurcation", "spectral_radius",
+           "classify_crossing", "locate_bifurcations"]
+
+
+class BifurcationType(Enum):
+    FOLD = "fold"                        # a real multiplier through +1
+    PERIOD_DOUBLING = "period_doubling"  # a real multiplier through -1
+    NEIMARK_SACKER = "neimark_sacker"    # a complex pair through the unit circle
+    BRANCH_FOLD = "branch_fold"          # dp/ds = 0: the branch turns back in p
+    EVENT_CHANGE = "event_change"        # the number or order of events in a period changes
+
+
+def spectral_radius(multipliers) -> float:
+    m = np.asarray(multipliers, dtype=complex)
+    return float(np.max(np.abs(m))) if m.size else 0.0
+
+
+@dataclass(frozen=True)
+class PointInfo:
+    """What a hook tells about an accepted point: its (nontrivial) multipliers and its event
+    signature; ``data``: anything else the problem keeps (e.g. indicators)."""
+
+    multipliers: tuple[complex, ...]
+    signature: tuple[str, ...] = ()
+    data: object = None
+
+    @property
+    def spectral_radius(self) -> float:
+        return spectral_radius(self.multipliers)
+
+
+@dataclass(frozen=True)
+class BranchPoint:
+    """A point of a branch as the location needs it (``dp_ds``: the tangent's p component,
+    None for a point without tangent)."""
+
+    p: float
+    u: np.ndarray
+    spectral_radius: float
+    signature: tuple[str, ...] = ()
+    dp_ds: float | None = None
+
+    @classmethod
+    def of(cls, pt: ArclengthPoint) -> "BranchPoint":
+        info: PointInfo = pt.info
+        return cls(pt.p, pt.u, info.spectral_radius, tuple(info.signature),
+                   None if pt.tangent is None else float(pt.tangent[-1]))
+
+
+@dataclass(frozen=True)
+class Bifurcation:
+    type: BifurcationType
+    value: float                     # the located parameter
+    multipliers: tuple[complex, ...]  # at the located point
+    bracket: tuple[float, float]     # the two branch points it was found between
+    located: bool = True             # False: the location stopped short of tol_p
+    angle: float | None = None       # neimark_sacker: arg of the critical multiplier (rad)
+    u: np.ndarray | None = None      # the located point's unknowns
+    evaluations: int = 0             # calls of F spent locating it
+    detail: str = ""
+
+    def to_dict(self) -> dict:
+        d = dict(value=self.value, type=self.type.value,
+                 multipliers=[[float(z.real), float(z.imag)] for z in self.multipliers],
+                 bracket=list(self.bracket), located=self.located)
+        if self.angle is not None:
+            d["angle"] = self.angle
+            d["angle_deg"] = math.degrees(self.angle)
+        if self.detail:
+            d["detail"] = self.detail
+        return d
+
+
+def classify_crossing(multipliers, angle_tol: float = 1e-4):
+    """(type, angle) of the multiplier nearest the unit circle."""
+    m = np.asarray(multipliers, dtype=complex)
+    z = complex(m[np.argmin(np.abs(np.abs(m) - 1.0))])
+    ang = abs(cmath.phase(z))
+    if angle_tol < ang < math.pi - angle_tol:
+        return BifurcationType.NEIMARK_SACKER, ang
+    return (BifurcationType.FOLD if z.real > 0 else BifurcationType.PERIOD_DOUBLING), None
+
+
+class _NoPoint(RuntimeError):
+    pass
+
+
+class _Chord:
+    """Points of the branch between a and b, at arclength sigma along their chord."""
+
+    def __init__(self, solver: BranchSolver, a: BranchPoint, b: BranchPoint):
+        self.solver = solver
+        self.ya, self.yb = solver.y_of(a.u, a.p), solver.y_of(b.u, b.p)
+        d = self.yb - self.ya
+        self.L = float(np.linalg.norm(d))
+        self.c = d / self.L
+        self.evals0 = solver.evaluations
+        self.fp0 = np.zeros(self.ya.size - 1)
+        self._fp = None
+
+    def fp(self):
+        """A frozen dF/dp for the corrector: taken once at a (F_p of one point)."""
+        if self._fp is None:
+            u, p = self.solver.up_of(self.ya)
+            out = self.solver.evaluate(u, p)
+            self._fp = (self.solver.F_p(u, p, out[0]) if out is not None else None)
+            if self._fp is None:
+                self._fp = self.fp0
+        return self._fp
+
+    def solve(self, sigma: float) -> tuple[Correction, object]:
+        y = self.ya + sigma * self.c
+        corr = self.solver.correct(y, self.c, self.fp())
+        if not corr.converged:
+            raise _NoPoint(f"no branch point at sigma={sigma:.3g} ({corr.status.value})")
+        u, p = self.solver.up_of(corr.y)
+        info = self.solver.hook(u, p) if self.solver.hook is not None else None
+        return corr, info
+
+    def p_of(self, corr) -> float:
+        return self.solver.up_of(corr.y)[1]
+
+    @property
+    def evaluations(self) -> int:
+        return self.solver.evaluations - self.evals0
+
+
+def _locate_root(chord: _Chord, g, ga: float, gb: float, tol_p: float):
+    """Brent on g(sigma) over [0, L]; returns (sigma, located)."""
+    xtol = tol_p / chord.solver.p_scale
+    try:
+        return brentq(g, 0.0, chord.L, xtol=xtol, maxiter=60), True
+    except (_NoPoint, RuntimeError):
+        return None, False
+
+
+def locate_bifurcations(points: Sequence[BranchPoint], solver: BranchSolver, *,
+                        tol_p: float = 1e-6) -> tuple[Bifurcation, ...]:
+    """Every stability change, branch fold and event change between consecutive
+    ``points`` (in the order of the walk), located on the branch with ``solver`` (whose hook
+    returns :class:`PointInfo`)."""
+    out: list[Bifurcation] = []
+    walk = [i for i, q in enumerate(points) if q.dp_ds is not None]
+    for a, b in zip(points, points[1:]):
+        fa, fb = a.spectral_radius - 1.0, b.spectral_radius - 1.0
+        if fa * fb < 0.0:
+            out.append(_stability_change(solver, a, b, fa, fb, tol_p))
+        if a.signature and b.signature and a.signature != b.signature:
+            out.append(_event_change(solver, a, b, tol_p))
+    for i, j in zip(walk, walk[1:]):
+        a, b = points[i], points[j]
+        if a.dp_ds * b.dp_ds < 0.0:
+            out.append(_branch_fold(solver, a, b, tol_p))
+    return tuple(out)
+
+
+def _stability_change(solver, a, b, fa, fb, tol_p) -> Bifurcation:
+    chord = _Chord(solver, a, b)
+    last = {}
+
+    def g(sigma):
+        if sigma <= 0.0:
+            return fa
+        if sigma >= chord.L:
+            return fb
+        corr, info = chord.solve(sigma)
+        last[sigma] = (corr, info)
+        return info.spectral_radius - 1.0
+
+    sigma, ok = _locate_root(chord, g, fa, fb, tol_p)
+    if not ok:
+        sigma = chord.L / 2
+    try:
+        corr, info = last[sigma] if sigma in last else chord.solve(sigma)
+    except _NoPoint:
+        return Bifurcation(BifurcationType.FOLD, 0.5 * (a.p + b.p), (), (a.p, b.p), False,
+                           evaluations=chord.evaluations,
+                           detail="the radius crosses 1 here; no point to classify it")
+    typ, ang = classify_crossing(info.multipliers)
+    return Bifurcation(typ, chord.p_of(corr), tuple(info.multipliers), (a.p, b.p), ok, ang,
+                       solver.up_of(corr.y)[0], chord.evaluations)
+
+
+def _branch_fold(solver, a, b, tol_p) -> Bifurcation:
+    chord = _Chord(solver, a, b)
+    last = {}
+
+    def g(sigma):
+        if sigma <= 0.0:
+            return a.dp_ds
+        if sigma >= chord.L:
+            return b.dp_ds
+        corr, info = chord.solve(sigma)
+        u, p = solver.up_of(corr.y)
+        fp = solver.F_p(u, p, corr.r)
+        if fp is None:
+            raise _NoPoint(f"F_p failed at p={p:.6g}")
+        t = solver.tangent(corr.J, fp, chord.c)
+        last[sigma] = (corr, info)
+        return float(t[-1])
+
+    sigma, ok = _locate_root(chord, g, a.dp_ds, b.dp_ds, tol_p)
+    if not ok:
+        p = max(a.p, b.p) if a.dp_ds > 0 else min(a.p, b.p)
+        return Bifurcation(BifurcationType.BRANCH_FOLD, p, (), (a.p, b.p), False,
+                           evaluations=chord.evaluations)
+    corr, info = last[sigma] if sigma in last else chord.solve(sigma)
+    return Bifurcation(BifurcationType.BRANCH_FOLD, chord.p_of(corr),
+                       tuple(info.multipliers) if info is not None else (), (a.p, b.p), True,
+                       u=solver.up_of(corr.y)[0], evaluations=chord.evaluations)
+
+
+def _event_change(solver, a, b, tol_p) -> Bifurcation:
+    chord = _Chord(solver, a, b)
+    lo, hi = 0.0, chord.L
+    p_lo, p_hi = a.p, b.p
+    info_lo, info_hi, u_lo = None, None, a.u
+    ok = True
+    for _ in range(80):
+        if abs(p_hi - p_lo) <= tol_p:
+            break
+        mid = 0.5 * (lo + hi)
+        try:
+            corr, info = chord.solve(mid)
+        except _NoPoint:
+            # no smooth orbit there: the change lies at or before it
+            hi, p_hi = mid, solver.up_of(chord.ya + mid * chord.c)[1]
+            continue
+        if tuple(info.signature) == tuple(a.signature):
+            lo, p_lo, info_lo, u_lo = mid, chord.p_of(corr), info, solver.up_of(corr.y)[0]
+        else:
+            hi, p_hi, info_hi = mid, chord.p_of(corr), info
+    else:
+        ok = False
+    mult = tuple(info_lo.multipliers) if info_lo is not None else ()
+    after = info_hi.signature if info_hi is not None else b.signature
+    return Bifurcation(BifurcationType.EVENT_CHANGE, 0.5 * (p_lo + p_hi), mult, (a.p, b.p),
+                       ok, u=u_lo, evaluations=chord.evaluations,
+                       detail=f"{' '.join(a.signature)} -> {' '.join(after)}")

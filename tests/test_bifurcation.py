@@ -1,0 +1,137 @@
+"""The continuation walker and the location of bifurcations on toy maps with known answers
+(independent of the leg): fixed points of a map g(x, p) are zeros of F = g(x) - x, their
+multipliers the eigenvalues of dg/dx."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hopleg_pin.analysis import (ArclengthStatus, BifurcationType, BranchPoint, BranchSolver,
+                                 CorrectorStatus, PointInfo, PointKind, locate_bifurcations,
+                                 pseudo_arclength)
+
+
+def _walk_map(g, Dg, u0, p0, **kw):
+    """Walk the fixed points of the map, then locate the bifurcations along the branch."""
+    def F(u, p):
+        return g(u, p) - u, Dg(u, p) - np.eye(len(u))
+
+    def hook(u, p):
+        return PointInfo(tuple(np.linalg.eigvals(Dg(u, p))))
+
+    res = pseudo_arclength(F, np.asarray(u0, dtype=float), p0, hook=hook, **kw)
+    solver = BranchSolver(F, hook=hook, p_scale=kw.get("p_scale", 1.0))
+    return res, locate_bifurcations([BranchPoint.of(q) for q in res.points], solver)
+
+
+def test_fold_of_x_squared_equals_p_is_passed_located_and_classified():
+    """x -> x + p - x^2: fixed points x = +-sqrt(p), multiplier 1 - 2x; the branch folds at
+    p = 0 where the multiplier goes through +1 (stable x > 0 to unstable x < 0)."""
+    res, bifs = _walk_map(lambda u, p: u + p - u ** 2, lambda u, p: np.array([[1 - 2 * u[0]]]),
+                          [1.0], 1.0, direction=-1, bounds=(-0.5, 1.0),
+                          targets=np.arange(-0.45, 1.0, 0.25), ds=0.1, ds_max=0.3)
+    # the walk went down the upper half, through the fold, back up the lower half
+    assert res.status is ArclengthStatus.LEFT_RANGE, res.message
+    assert len(res.folds) == 1
+    assert res.points[-1].u[0] < -0.85           # p = 0.8 on the lower half
+    for q in res.points:
+        assert abs(q.p - q.u[0] ** 2) < 1e-9
+    grid = [q for q in res.points if q.kind is PointKind.TARGET]
+    assert sorted(round(q.p, 12) for q in grid) == [0.05, 0.05, 0.3, 0.3, 0.55, 0.55, 0.8, 0.8]
+    types = sorted(b.type.value for b in bifs)
+    assert types == ["branch_fold", "fold"]
+    for b in bifs:
+        assert b.located and abs(b.value) < 1e-6
+    fold = next(b for b in bifs if b.type is BifurcationType.FOLD)
+    assert abs(fold.multipliers[0] - 1.0) < 1e-3          # |1 - 2x| with x ~ sqrt(1e-6)
+    assert fold.to_dict()["type"] == "fold" and len(fold.to_dict()["multipliers"]) == 1
+
+
+def test_period_doubling_of_the_logistic_map_at_r_3():
+    """x -> r x (1 - x): x* = 1 - 1/r, multiplier 2 - r, through -1 at r = 3."""
+    res, bifs = _walk_map(lambda u, r: r * u * (1 - u),
+                          lambda u, r: np.array([[r * (1 - 2 * u[0])]]),
+                          [1 - 1 / 2.55], 2.55, direction=1, bounds=(2.55, 3.5),
+                          targets=np.arange(2.55, 3.5, 0.1), ds=0.1, ds_max=0.3)
+    assert res.status is ArclengthStatus.COMPLETED
+    (b,) = bifs
+    assert b.type is BifurcationType.PERIOD_DOUBLING and b.located
+    assert abs(b.value - 3.0) < 1e-6
+    assert abs(b.multipliers[0] + 1.0) < 1e-6
+    assert b.bracket[0] < 3.0 < b.bracket[1]               # between grid points, not on one
+
+
+def test_neimark_sacker_of_the_delayed_logistic_map_at_r_2():
+    """x_{n+1} = r x_n (1 - x_{n-1}) as (x, y) -> (r x (1 - y), x): x* = y* = 1 - 1/r,
+    Jacobian [[1, -(r - 1)], [1, 0]], characteristic polynomial l^2 - l + (r - 1): a complex
+    pair of modulus sqrt(r - 1), on the unit circle at r = 2 with l = (1 +- i sqrt 3)/2, so
+    cos(theta) = 1/2 (theta = 60 degrees)."""
+    def g(u, r):
+        return np.array([r * u[0] * (1 - u[1]), u[0]])
+
+    def Dg(u, r):
+        return np.array([[r * (1 - u[1]), -r * u[0]], [1.0, 0.0]])
+
+    res, bifs = _walk_map(g, Dg, [1 - 1 / 1.55] * 2, 1.55, direction=1, bounds=(1.55, 2.5),
+                          targets=np.arange(1.55, 2.5, 0.1), ds=0.1, ds_max=0.3)
+    assert res.status is ArclengthStatus.COMPLETED
+    (b,) = bifs
+    assert b.type is BifurcationType.NEIMARK_SACKER and b.located
+    assert abs(b.value - 2.0) < 1e-6
+    assert abs(math.cos(b.angle) - 0.5) < 1e-6
+    assert sorted(round(z.imag, 6) for z in b.multipliers) == pytest.approx(
+        [-math.sqrt(3) / 2, math.sqrt(3) / 2], abs=1e-6)
+    d = b.to_dict()
+    assert d["type"] == "neimark_sacker" and abs(d["angle_deg"] - 60.0) < 1e-4
+
+
+def test_walker_passes_the_two_folds_of_an_s_shaped_branch():
+    """x^3 - 3x - p = 0 from x = -2 (p = -2): folds at p = 2 (x = -1) and p = -2 (x = 1);
+    natural continuation in p would stop (or jump) at the first."""
+    def F(u, p):
+        return np.array([u[0] ** 3 - 3 * u[0] - p]), np.array([[3 * u[0] ** 2 - 3]])
+
+    res = pseudo_arclength(F, [-2.0], -2.0, p_end=3.0, bounds=(-3.0, 3.0), ds=0.2,
+                           ds_max=0.5)
+    assert res.status is ArclengthStatus.COMPLETED, res.message
+    assert len(res.folds) == 2
+    end = res.end
+    assert end.p == 3.0 and end.u[0] > 2.0 and abs(end.u[0] ** 3 - 3 * end.u[0] - 3) < 1e-9
+    f1, f2 = res.fold_values
+    assert abs(f1 - 2.0) < 0.3 and abs(f2 + 2.0) < 0.3
+    # the folds located on the branch (dp/ds = 0) to 1e-6
+    bifs = locate_bifurcations(
+        [BranchPoint(q.p, q.u, 0.0, (), float(q.tangent[-1])) for q in res.points],
+        BranchSolver(F))
+    assert sorted(round(b.value, 6) for b in bifs) == [-2.0, 2.0]
+    assert all(b.type is BifurcationType.BRANCH_FOLD and b.located for b in bifs)
+
+
+def test_corrector_gives_up_early_when_it_does_not_contract_and_the_step_is_halved():
+    """F = atan(K (x - sin p)): Newton on atan diverges from |K e| > 1.39, so a long step's
+    predictor (error ~ ds^2 / 2 curvature) makes the corrector grow its residual; it must give
+    up after at most two steps (not 12) and retry shorter."""
+    K = 2000.0
+
+    def F(u, p):
+        e = K * (u[0] - math.sin(p))
+        return np.array([math.atan(e)]), np.array([[K / (1 + e * e)]])
+
+    solver = BranchSolver(F)
+    y_far = np.array([math.sin(1.0) + 0.01, 1.0])
+    corr = solver.solve_at_p(y_far, 1.0)
+    assert corr.status is CorrectorStatus.NOT_CONTRACTING and corr.iterations <= 2
+    assert corr.evaluations <= 3
+    res = pseudo_arclength(F, [0.0], 0.0, p_end=3.0, ds=0.5, ds_max=0.5, ds_min=1e-5,
+                           max_steps=2000, tol=1e-12)
+    assert res.status is ArclengthStatus.COMPLETED, res.message
+    assert sum(q.failed_steps for q in res.points) > 0
+    for q in res.points[1:]:
+        assert abs(q.u[0] - math.sin(q.p)) < 1e-12
+        # calls of F: the accepted corrector (iterations + 1), the tangent's F_p (one
+        # forward difference) and at most max_corrector + 1 per given-up try
+        assert q.evaluations <= q.iterations + 1 + 5 * q.failed_steps
+        assert q.iterations <= 4
