@@ -12,7 +12,8 @@ import pytest
 
 from hopleg_pin import load_params
 from hopleg_pin.studies.cache import load_cache
-from hopleg_pin.studies.sweep import PointStore, crossings, sweep
+from hopleg_pin.analysis import PointKind
+from hopleg_pin.studies.sweep import PointStore, SweepStatus, crossings, grid_values, sweep
 
 
 def test_crossings_interpolate_sign_changes():
@@ -26,46 +27,76 @@ def case_a():
     return load_params().case("A"), np.array(load_cache()["A"]["touchdown_state"])
 
 
+def test_grid_values():
+    assert grid_values(0.4, -0.1, 0.5, 0.2) == [0.0, 0.2, 0.4]
+    assert grid_values(1.0, 1.0, 1.0, 0.5) == [1.0]
+
+
+@pytest.mark.slow
 def test_kv_sweep_around_case_a_is_stable_and_faster_with_kv(case_a, tmp_path):
     """Paper, Fig. 7: around A the velocity grows with K_v (nearly linearly) and the orbits
-    stay stable; every point is a converged orbit stored as one CSV row."""
+    stay stable; every point is a converged orbit stored as one CSV row, the grid points
+    at exactly the grid values, each with what the walk spent on it."""
     p, x0 = case_a
     store = PointStore(tmp_path, p, "control.Kv", 0.35, 0.45, 0.05)
     res = sweep(p, "control.Kv", 0.35, 0.45, 0.05, x0, store=store)
-    assert res.status == "completed"
-    assert [pt.value for pt in res.points] == pytest.approx([0.35, 0.4, 0.45])
+    assert res.status is SweepStatus.COMPLETED
+    grid = res.grid_points
+    assert [pt.value for pt in grid] == pytest.approx([0.35, 0.4, 0.45], abs=1e-12)
+    vals = [pt.value for pt in res.points]
+    assert vals == sorted(vals)                       # no fold here: walk order is sorted
     assert all(pt.stable and pt.spectral_radius < 1 for pt in res.points)
-    v = [pt.indicators["mean_velocity"] for pt in res.points]
+    v = [pt.indicators["mean_velocity"] for pt in grid]
     assert v[0] < v[1] < v[2]
     assert abs((v[2] - v[1]) - (v[1] - v[0])) < 0.1 * (v[2] - v[0])  # nearly linear
     assert res.ends == {"up": "reached 0.45", "down": "reached 0.35"}
+    assert res.bifurcations == ()
+    for pt in res.points[1:]:
+        if pt.direction != 0:
+            # one variational period per corrector evaluation (iterations + 1), at most
+            # one plain period (dF/dp) per point, early give-ups of at most 5 evaluations
+            assert 1 <= pt.periods <= pt.iterations + 1 + 5 * pt.failed_steps
+            assert pt.plain_periods <= 1 + pt.failed_steps
+            assert pt.iterations <= 4
+            assert pt.events and pt.events[-1] == "touchdown"
+    prof = res.summary()["profile"]
+    assert prof["points"] == len(res.points) - 1 and prof["variational_periods_per_point"] >= 1
     rows = list(csv.DictReader((tmp_path / "points.csv").open()))
-    assert len(rows) == 3
+    assert len(rows) == len(res.points)
+    assert {r["kind"] for r in rows} <= {"grid", "extra"}
     # the stored states are the orbits: the middle one is case A's
     mid = [pt for pt in res.points if abs(pt.value - 0.4) < 1e-12][0]
     np.testing.assert_allclose(mid.touchdown_state, x0, atol=1e-8)
 
 
+@pytest.mark.slow
 def test_interrupted_sweep_resumes_without_recomputing(case_a, tmp_path):
     p, x0 = case_a
     seen = []
 
-    def stop_after_two(msg):
-        seen.append(msg)
+    def stop_after_two_points(msg):
+        if " = " in msg:
+            seen.append(msg)
         if len(seen) == 2:
             raise KeyboardInterrupt
 
     store = PointStore(tmp_path, p, "control.Kv", 0.4, 0.5, 0.05)
     with pytest.raises(KeyboardInterrupt):
-        sweep(p, "control.Kv", 0.4, 0.5, 0.05, x0, store=store, progress=stop_after_two)
-    assert len(list(csv.DictReader((tmp_path / "points.csv").open()))) == 2
+        sweep(p, "control.Kv", 0.4, 0.5, 0.05, x0, store=store,
+              progress=stop_after_two_points, directions=("up",))
+    kept = list(csv.DictReader((tmp_path / "points.csv").open()))
+    assert len(kept) == 2
     said = []
     res = sweep(p, "control.Kv", 0.4, 0.5, 0.05, x0,
                 store=PointStore(tmp_path, p, "control.Kv", 0.4, 0.5, 0.05),
-                progress=said.append)
-    assert len(said) == 1 and said[0].startswith("control.Kv = 0.5")  # only the missing one
-    assert [pt.value for pt in res.points] == pytest.approx([0.4, 0.45, 0.5])
-    assert len(list(csv.DictReader((tmp_path / "points.csv").open()))) == 3
+                progress=said.append, directions=("up",))
+    new = [s for s in said if " = " in s]
+    # only the points after the kept ones were solved (the start was not)
+    assert new and not any(s.startswith(f"control.Kv = {float(r['value']):g}:")
+                           for s in new for r in kept)
+    assert [pt.value for pt in res.grid_points] == pytest.approx([0.4, 0.45, 0.5], abs=1e-12)
+    rows = list(csv.DictReader((tmp_path / "points.csv").open()))
+    assert len(rows) == len(res.points) and rows[:2] == kept
 
 
 def test_another_sweep_in_the_same_directory_is_refused(case_a, tmp_path):
@@ -99,6 +130,7 @@ def test_cli_bad_ranges_are_one_line_errors(args, needle):
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
 
 
+@pytest.mark.slow
 def test_tiny_stability_map_and_its_resume(tmp_path):
     """Two E0 columns of three K_v points around B: stable, in place at K_v = 0 with the
     forward/backward split between; rerunning into the same directory recomputes nothing."""
@@ -109,7 +141,8 @@ def test_tiny_stability_map_and_its_resume(tmp_path):
     m = stability_map(*args, out=tmp_path)
     assert [c.x for c in m.columns] == [950.0, 1000.0]
     for c in m.columns:
-        assert [pt.value for pt in c.sweep.points] == pytest.approx([-0.05, 0.0, 0.05])
+        assert [pt.value for pt in c.sweep.grid_points] == pytest.approx([-0.05, 0.0, 0.05],
+                                                                          abs=1e-12)
         assert all(pt.stable for pt in c.sweep.points)
         (v0,) = c.sweep.zero_velocity
         assert -0.05 < v0 < 0.05
@@ -122,21 +155,26 @@ def test_tiny_stability_map_and_its_resume(tmp_path):
     assert again.points() == m.points()
 
 
+@pytest.mark.slow
 def test_cli_sweep_json_and_out(tmp_path):
     import json
     r = _cli("--case", "A", "--param", "control.Kv", "--from", "0.4", "--to", "0.45",
              "--step", "0.05", "--json", "--out", str(tmp_path / "kv"))
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    assert d["status"] == "completed" and len(d["points"]) == 2
-    assert [round(pt["value"], 9) for pt in d["points"]] == [0.4, 0.45]
+    assert d["status"] == "completed" and d["bifurcations"] == []
+    grid = [pt for pt in d["points"] if pt["kind"] == "grid"]
+    assert [round(pt["value"], 9) for pt in grid] == [0.4, 0.45]
     assert all(pt["stable"] == 1 for pt in d["points"])
     assert d["stable_range"] == [0.4, 0.45]
     saved = json.loads((tmp_path / "kv" / "result.json").read_text())
-    assert saved["parameters"]["control"]["Kv"] == 0.4 and saved["points"] == 2
-    assert len(list(csv.DictReader((tmp_path / "kv" / "points.csv").open()))) == 2
+    assert saved["parameters"]["control"]["Kv"] == 0.4 and saved["points"] == len(d["points"])
+    assert saved["bifurcations"] == []
+    assert len(list(csv.DictReader((tmp_path / "kv" / "points.csv").open()))) == \
+        len(d["points"])
 
 
+@pytest.mark.slow
 def test_a_recorded_end_is_not_walked_again(case_a, tmp_path):
     p, x0 = case_a
     store = PointStore(tmp_path, p, "control.Kv", 0.4, 0.45, 0.05)
@@ -148,8 +186,10 @@ def test_a_recorded_end_is_not_walked_again(case_a, tmp_path):
                 progress=said.append)
     assert [pt.value for pt in res.points] == [0.4]          # only the start was solved
     assert res.ends["up"].startswith("no orbit at 0.45") and len(said) == 1
+    assert res.ends["down"] == "reached 0.4"
 
 
+@pytest.mark.slow
 def test_cli_sweep_interrupted_by_sigint_keeps_its_points_and_resumes(tmp_path):
     """Ctrl-C during a sweep: exit 130 with one line naming the directory, the points found
     so far kept whole in points.csv; the same command then resumes and finishes."""
@@ -171,23 +211,46 @@ def test_cli_sweep_interrupted_by_sigint_keeps_its_points_and_resumes(tmp_path):
     assert proc.returncode == 130, err
     assert "interrupted; rerun the same command to resume" in err and "Traceback" not in err
     kept = list(csv.DictReader((out / "points.csv").open()))
-    assert 2 <= len(kept) < 4
+    assert len(kept) >= 2
     r = subprocess.run(cmd, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader((out / "points.csv").open()))
-    assert sorted(round(float(x["value"]), 9) for x in rows) == [0.4, 0.45, 0.5, 0.55]
+    assert rows[:len(kept)] == kept
+    assert sorted(round(float(x["value"]), 9) for x in rows if x["kind"] == "grid") == \
+        [0.4, 0.45, 0.5, 0.55]
 
 
+@pytest.mark.slow
 def test_a_row_cut_short_is_dropped_on_resume(case_a, tmp_path):
     p, x0 = case_a
     store = PointStore(tmp_path, p, "control.Kv", 0.4, 0.45, 0.05)
-    sweep(p, "control.Kv", 0.4, 0.45, 0.05, x0, store=store)
+    first = sweep(p, "control.Kv", 0.4, 0.45, 0.05, x0, store=store)
+    n = len(first.points)
     f = tmp_path / "points.csv"
     text = f.read_text()
     f.write_text(text[:-40])                 # the last row loses its end (a kill -9)
     (tmp_path / "ends.json").unlink()
     again = PointStore(tmp_path, p, "control.Kv", 0.4, 0.45, 0.05)
-    assert [pt.value for pt in again.open()] == [0.4]
+    assert len(again.open()) == n - 1
     res = sweep(p, "control.Kv", 0.4, 0.45, 0.05, x0, store=again)
-    assert [pt.value for pt in res.points] == pytest.approx([0.4, 0.45])
-    assert f.read_text().count("\n") == 3  # header + two whole rows
+    assert [pt.value for pt in res.grid_points] == pytest.approx([0.4, 0.45], abs=1e-12)
+    assert f.read_text().count("\n") == len(res.points) + 1  # header + whole rows
+
+
+def test_a_store_from_before_the_walk_columns_is_read_and_extended(case_a, tmp_path):
+    """points.csv written before the walk columns existed: resumed, rewritten with them."""
+    p, x0 = case_a
+    store = PointStore(tmp_path, p, "control.Kv", 0.4, 0.45, 0.05)
+    store.open()
+    old_fields = store._fields[:store._fields.index("kind")]
+    row = {k: 0.0 for k in old_fields}
+    row.update(value=0.4, direction=0, stable=1, spectral_radius=0.75)
+    row.update({f"x{i}": v for i, v in enumerate(x0)})
+    with (tmp_path / "points.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, old_fields)
+        w.writeheader()
+        w.writerow(row)
+    (pt,) = PointStore(tmp_path, p, "control.Kv", 0.4, 0.45, 0.05).open()
+    assert pt.value == 0.4 and pt.kind is PointKind.TARGET
+    header = (tmp_path / "points.csv").read_text().splitlines()[0].split(",")
+    assert header == store._fields and header[-1] == "multipliers"

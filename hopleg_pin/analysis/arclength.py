@@ -6,9 +6,10 @@ cached orbit to other parameters). It follows the branch by arclength in the sca
 
 - **predictor**: along the unit tangent ``t`` (``[F_u F_p] t = 0``), with a curvature term
   from the previous tangent when the branch bends little;
-- **corrector**: Newton on ``F(u, p) = 0`` plus one linear constraint, either the arclength
-  one ``t . (y - y_pred) = 0`` or, when the step lands on a requested parameter value
-  (``targets``, e.g. a sweep's grid), ``p = target``. It gives up early when it does not
+- **corrector**: Newton on ``F(u, p) = 0`` plus one linear constraint: near a fold the
+  arclength one ``t . (y - y_pred) = 0``; where the branch is far from turning (the tangent's
+  p component above ``natural_min``) ``p = p_pred``, in particular ``p = target`` when the
+  step lands on a requested parameter value (``targets``, e.g. a sweep's grid). It gives up early when it does not
   contract (the ratio of successive residual norms above ``contraction``, or more than
   ``max_corrector`` steps): the step is then halved and retried;
 - **adaptive step**: grown after a corrector of one or two steps, shrunk after three;
@@ -28,6 +29,7 @@ and ``F_p`` and the failed tries before it.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field, replace
 from enum import Enum
@@ -109,6 +111,7 @@ class ArclengthResult:
     message: str = ""
     folds: tuple[tuple[int, int], ...] = ()  # (i, j): dp/ds changes sign from points[i] to [j]
     failed_steps: int = 0           # tries that gave up after the last point (the end)
+    p_scale: float = 1.0            # the parameter's unit in the arclength metric
 
     @property
     def end(self) -> ArclengthPoint | None:
@@ -249,11 +252,13 @@ class BranchSolver:
 def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
                      direction: float | None = None,
                      bounds: tuple[float, float] | None = None,
-                     targets: Sequence[float] = (), scale=None, p_scale: float = 1.0,
+                     targets: Sequence[float] = (), scale=None,
+                     p_scale: float | None = 1.0,
                      ds: float = 0.05, ds_min: float = 1e-4, ds_max: float = 0.25,
                      max_steps: int = 200, tol: float = 1e-9, max_corrector: int = 4,
                      contraction: float = 0.5, F_p: Callable | None = None,
                      dp_fd: float = 1e-6, hook: Callable | None = None,
+                     natural_min: float = 0.3,
                      previous=None,
                      on_point: Callable[[ArclengthPoint], None] | None = None,
                      progress: Callable[[str], None] | None = None) -> ArclengthResult:
@@ -265,10 +270,16 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
     ``targets``: parameter values to land on exactly (each crossing of the branch gives
     one point of kind ``grid``). ``previous``: a ``(u, p)`` point just behind the start
     (a resumed walk keeps its orientation). Steps ``ds`` are arclengths in
-    ``(u / scale, p / p_scale)``. ``on_point`` is called with every accepted point.
+    ``(u / scale, p / p_scale)``. Where the tangent's p component exceeds ``natural_min``
+    the corrector holds p at the predicted value, closer to a fold it corrects
+    perpendicular to the tangent. ``p_scale=None``: chosen at the start so that u and p
+    weigh alike along the tangent (``p_scale = 1 / |du/dp|``), and then ``ds``, ``ds_min``
+    and ``ds_max`` are parameter increments (along the start tangent). ``on_point`` is
+    called with every accepted point.
     """
     say = progress or (lambda m: None)
-    solver = BranchSolver(F, F_p=F_p, scale=scale, p_scale=p_scale, tol=tol,
+    auto = p_scale is None
+    solver = BranchSolver(F, F_p=F_p, scale=scale, p_scale=1.0 if auto else p_scale, tol=tol,
                           max_corrector=max_corrector, contraction=contraction, dp_fd=dp_fd,
                           hook=hook)
     tg = sorted(float(v) for v in targets)
@@ -293,6 +304,14 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
                                               f"not converged (|F| = "
                                               f"{np.linalg.norm(out[0]):.2e})")
         return ArclengthResult(ArclengthStatus.START_FAILED, (), f"start at p={p:.6g}: {why}")
+    if auto:
+        # balance: |d(u / scale)/d(p / p_scale)| = 1 along the branch at the start
+        t1 = solver.tangent(out[1], fp, None, direction)
+        du = float(np.linalg.norm(t1[:-1]))
+        solver.p_scale = 1.0 if du == 0.0 or abs(t1[-1]) < 1e-12 else abs(t1[-1]) / du
+        fp = fp * solver.p_scale
+        k = math.sqrt(2.0) / solver.p_scale        # a parameter increment -> arclength
+        ds, ds_min, ds_max = ds * k, ds_min * k, ds_max * k
     y = solver.y_of(u, p)
     prev_t = None
     if previous is not None:
@@ -336,7 +355,8 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
         return (min(cand) if sign > 0 else max(cand)) if cand else None
 
     def end(status, msg, failed_after=0):
-        return ArclengthResult(status, tuple(points), msg, tuple(folds), failed_after)
+        return ArclengthResult(status, tuple(points), msg, tuple(folds), failed_after,
+                               solver.p_scale)
 
     failed = 0
     i_walk = 0                      # index of the last walk point (the polished ones aside)
@@ -359,6 +379,9 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
             if landing is not None:
                 y_pred[-1] = landing / solver.p_scale
             p_pred = float(y_pred[-1] * solver.p_scale)
+            # away from folds the corrector holds p at its predicted value (the bordered
+            # system then needs no dF/dp, so the frozen one cannot slow it down)
+            natural = landing is not None or (land and abs(t[-1]) > natural_min)
             if landing is None and not (lo - p_tol <= p_pred <= hi + p_tol):
                 bound = hi if p_pred > hi else lo
                 forward = (p_pred > hi) == (direction > 0) and not len(folds) % 2
@@ -370,7 +393,7 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
                 return end(ArclengthStatus.LEFT_RANGE,
                            f"turned back after {len(folds)} fold(s) and reached {bound:g}")
             c = np.zeros(y.size)
-            if landing is not None:
+            if natural:
                 c[-1] = 1.0
             else:
                 c = t

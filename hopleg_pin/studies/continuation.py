@@ -147,8 +147,9 @@ def _walk(params_of, u_start, p0: float, p1: float, *, ds, ds_max, max_steps, pr
                                f"start: {start.status.value} {start.message}"), orbit
     say = None if progress is None else (lambda m: progress(f"{label}: {m}"))
     branch = pseudo_arclength(
-        orbit.F, start.u, p0, p_end=p1, scale=SCALE, p_scale=abs(p1 - p0) or 1.0,
-        ds=ds, ds_max=ds_max, max_steps=max_steps, F_p=orbit.F_p, progress=say,
+        orbit.F, start.u, p0, p_end=p1, scale=SCALE, p_scale=None, ds=ds * abs(p1 - p0),
+        ds_min=1e-3 * ds * abs(p1 - p0), ds_max=ds_max * abs(p1 - p0), max_steps=max_steps,
+        F_p=orbit.F_p, progress=say,
         on_point=on_point)
     return branch, orbit
 

@@ -270,7 +270,7 @@ def homotopy_orbit(target: Params, *, route: Route = PPI_ROUTE,
                 f"steps, {q.evaluations} periods")
 
         h = 1.0 / route.steps_per_stage
-        walk = pseudo_arclength(orbit.F, start.u, s0, p_end=1.0, scale=SCALE, p_scale=1.0,
+        walk = pseudo_arclength(orbit.F, start.u, s0, p_end=1.0, scale=SCALE, p_scale=None,
                                 ds=2 * h, ds_min=h / 64, ds_max=8 * h,
                                 max_steps=20 * route.steps_per_stage, F_p=orbit.F_p,
                                 on_point=on_point)

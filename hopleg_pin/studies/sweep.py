@@ -310,11 +310,6 @@ def _sweep_point(pt: ArclengthPoint, direction: int) -> SweepPoint:
                       tuple(info.signature), tuple(info.multipliers))
 
 
-def _p_scale(lo: float, hi: float, step: float) -> float:
-    """The parameter's unit in the arclength metric: a quarter of the range."""
-    return max(hi - lo, 4.0 * step) / 4.0
-
-
 def _say_point(say, path, pt: SweepPoint) -> None:
     say(f"{path} = {pt.value:g}: radius {pt.spectral_radius:.4f}"
         f"{'' if pt.stable else ' (unstable)'}, v {pt.indicators['mean_velocity']:+.3f}"
@@ -338,7 +333,6 @@ def sweep_direction(params: Params, path: str, lo: float, hi: float, step: float
     sign = +1 if name == "up" else -1
     orbit = OrbitBranch(lambda v: replace_path(params, path, v))
     grid = grid_values(start.value, lo, hi, step)
-    ps = _p_scale(lo, hi, step)
     chain = [start, *resume]
     last = chain[-1]
     previous = None
@@ -357,11 +351,11 @@ def sweep_direction(params: Params, path: str, lo: float, hi: float, step: float
 
     res = pseudo_arclength(
         orbit.F, unknowns_of(np.array(last.touchdown_state)), last.value, direction=sign,
-        bounds=(lo, hi), targets=grid, scale=SCALE, p_scale=ps, ds=step / ps,
-        ds_min=step / ps / 64, ds_max=4 * step / ps, max_steps=8 * len(grid) + 40,
+        bounds=(lo, hi), targets=grid, scale=SCALE, p_scale=None, ds=step,
+        ds_min=step / 64, ds_max=4 * step, max_steps=8 * len(grid) + 40,
         F_p=orbit.F_p, hook=orbit.info, previous=previous, on_point=record,
-        progress=lambda m: say(f"{path}: {name}: {m}") if "corrector" in m or "fold" in m
-        or "polished" in m else None)
+        progress=lambda m: say(f"{path}: {name}: {m}") if m.startswith(
+            ("arclength: corrector", "arclength: fold", "arclength: no polished")) else None)
     if res.status is ArclengthStatus.COMPLETED:
         end = res.message
     else:
@@ -371,7 +365,7 @@ def sweep_direction(params: Params, path: str, lo: float, hi: float, step: float
     bifs: tuple[Bifurcation, ...] = ()
     if locate:
         bifs = locate_bifurcations([q.branch_point() for q in (*chain, *new)],
-                                   _solver(orbit, ps))
+                                   _solver(orbit, res.p_scale))
         for b in bifs:
             say(f"{path}: {name}: {b.type.value} at {b.value:.7g}"
                 f"{'' if b.located else ' (not located to tolerance)'}")
