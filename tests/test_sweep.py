@@ -254,3 +254,35 @@ def test_a_store_from_before_the_walk_columns_is_read_and_extended(case_a, tmp_p
     assert pt.value == 0.4 and pt.kind is PointKind.TARGET
     header = (tmp_path / "points.csv").read_text().splitlines()[0].split(",")
     assert header == store._fields and header[-1] == "multipliers"
+
+
+def test_interpolated_parameters_move_every_differing_number_together():
+    from hopleg_pin.studies.continuation import _differences, interpolate_params
+    a = load_params().case("A")
+    b = load_params("hopleg_pin/data/deleva1996_female.toml").case("B")
+    num, other = _differences(a, b)
+    assert "body.mass" in num and "control.Kv" in num and not other
+    mid = interpolate_params(a, b, 0.5)
+    assert mid.body.mass == pytest.approx(0.5 * (a.body.mass + b.body.mass))
+    assert mid.control.Kv == pytest.approx(0.2)
+    fr = [s.mass_fraction for s in mid.body.segments] + [mid.body.wheel.mass_fraction]
+    assert sum(fr) == pytest.approx(1.0, abs=1e-12)   # the constraint holds on the way
+    end = interpolate_params(a, b, 1.0)
+    assert end.body == b.body and end.control == b.control
+
+
+@pytest.mark.slow
+def test_an_orbit_far_from_the_cache_is_continued_from_the_nearest_cached_one():
+    """Another anthropometric table (de Leva 1996, female): the nearest cached orbit (the
+    paper's case A, same gains) walked along the straight line in parameter space to the
+    female case A is a periodic orbit there (Newton from it takes no step)."""
+    from hopleg_pin.studies.continuation import continue_from_nearest, nearest_cached
+    from hopleg_pin.studies.orbit import find_orbit
+    p = load_params("hopleg_pin/data/deleva1996_female.toml").case("A")
+    assert nearest_cached(p)[0] == "A"
+    c = continue_from_nearest(p)
+    assert c is not None and c.reached, c.branch.message
+    assert c.branch.end.p == 1.0
+    again = find_orbit(p, c.orbit.touchdown_state)
+    assert again.converged and again.iterations == 0 and again.residual_norm < 1e-9
+    assert again.hop.mean_velocity > 0          # still hopping forward with K_v = 0.4
