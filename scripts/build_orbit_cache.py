@@ -42,7 +42,7 @@ def derive(name: str, entries: dict, say) -> dict | None:
                 "flight hold 40 Nm/rad")
     elif name in ("A", "B", "C"):
         p = base.case(name)
-        res = first_orbit(p, progress=say).orbit
+        res = first_orbit(p, progress=say, from_nearest=False).orbit
         note = f"case {name}: simulated to the orbit at the case's parameters, Newton"
     elif name == "B_spin" or (name == "C_spin" and "B_spin" not in entries):
         p = replace_path(base.case(name[0]), SPIN, True)

@@ -65,7 +65,7 @@ def one(reading: str, case: str, routes, say, b_orbit=None) -> dict:
         how = "cached guess"
         status = res.status
     else:
-        h = first_orbit(p, routes=routes, progress=say)
+        h = first_orbit(p, routes=routes, progress=say, from_nearest=False)
         how = "+".join(r.name for r in routes)
         if not h.converged and b_orbit is not None:
             # the same reading's case B orbit, continued in K_v to this case
