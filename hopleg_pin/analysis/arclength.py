@@ -190,12 +190,18 @@ class BranchSolver:
     # ------------------------------------------------------------------ corrector
     def correct(self, y_pred: np.ndarray, c: np.ndarray, fp: np.ndarray) -> Correction:
         """Newton on ``F = 0`` and ``c . (y - y_pred) = 0`` from ``y_pred`` (``fp``: the
-        frozen scaled dF/dp). Gives up at the first step that does not contract."""
+        scaled dF/dp at the step's start). Gives up at the first step that does not contract.
+
+        When a step moves p, ``fp`` is updated from the two residuals (a secant update of the
+        p column only: the new ``fp`` makes ``J dv + fp dp`` match the change of F), so the
+        arclength corrector keeps converging fast without evaluating dF/dp again."""
         y = y_pred.copy()
         n = y.size - 1
         s = self.s(n)
         norms: list[float] = []
         evals = 0
+        fp = np.array(fp, dtype=float)
+        prev = None
         for k in range(self.max_corrector + 1):
             u, p = self.up_of(y)
             evals += 1
@@ -203,6 +209,13 @@ class BranchSolver:
             if out is None:
                 return Correction(CorrectorStatus.FAILED, y, np.nan, k, evals, norms=tuple(norms))
             r, J = out
+            if prev is not None:
+                y0, r0, J0 = prev
+                d = y - y0
+                if abs(d[-1]) > 0.05 * np.linalg.norm(d):
+                    Js = 0.5 * (J + J0) * s[None, :]
+                    fp = fp + (r - r0 - Js @ d[:-1] - fp * d[-1]) / d[-1]
+            prev = (y, r, J)
             norm = float(np.linalg.norm(r))
             norms.append(norm)
             if norm <= self.tol:
