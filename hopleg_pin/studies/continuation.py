@@ -28,7 +28,8 @@ from ..params import Params, replace_path
 from .orbit import SCALE, OrbitProblem, OrbitResult, find_orbit, state_of, unknowns_of
 
 __all__ = ["OrbitBranch", "OrbitData", "ContinuedOrbit", "continue_orbit", "get_path",
-           "interpolate_params", "nearest_cached", "continue_from_nearest"]
+           "interpolate_params", "nearest_cached", "cached_by_distance",
+           "continue_from_nearest"]
 
 
 def get_path(p: Params, path: str) -> float:
@@ -238,42 +239,49 @@ def _distance(a: Params, b: Params) -> float:
     return math.sqrt(sum(((na[k] - nb[k]) / max(abs(na[k]), abs(nb[k]))) ** 2 for k in num))
 
 
-def nearest_cached(target: Params):
-    """(name, params, touchdown state) of the cached orbit nearest to ``target`` among the
-    shipped cases (cache entries whose parameters are known), or None."""
+def cached_by_distance(target: Params) -> list:
+    """[(name, params, touchdown state)] of the cached orbits whose parameters are known
+    (the shipped cases) and can be interpolated to ``target``, nearest first (distance: the
+    relative differences of all numbers)."""
     from ..params import load_params
     from .cache import load_cache, params_digest
-    entries = load_cache()
-    by_digest = {e["params_digest"]: (k, e) for k, e in entries.items()}
-    best = None
+    by_digest = {e["params_digest"]: (k, e) for k, e in load_cache().items()}
+    found = []
     base = load_params()
     for name in base.cases:
         p = base.case(name)
         hit = by_digest.get(params_digest(p))
-        if hit is None:
-            continue
-        d = _distance(p, target)
-        if best is None or d < best[0]:
-            best = (d, hit[0], p, np.array(hit[1]["touchdown_state"]))
-    return None if best is None or not math.isfinite(best[0]) else best[1:]
+        if hit is not None and math.isfinite(d := _distance(p, target)):
+            found.append((d, hit[0], p, np.array(hit[1]["touchdown_state"])))
+    return [f[1:] for f in sorted(found, key=lambda f: f[0])]
+
+
+def nearest_cached(target: Params):
+    """(name, params, touchdown state) of the cached orbit nearest to ``target``, or None."""
+    found = cached_by_distance(target)
+    return found[0] if found else None
 
 
 def continue_from_nearest(target: Params, progress: Callable[[str], None] | None = None, *,
-                          ds: float = 0.1, ds_max: float = 0.34,
-                          max_steps: int = 80) -> ContinuedOrbit | None:
+                          ds: float = 0.1, ds_max: float = 0.34, max_steps: int = 40,
+                          tries: int = 2) -> ContinuedOrbit | None:
     """The orbit at ``target`` by continuation from the nearest cached orbit along the
-    straight line in parameter space; None when no cached orbit can be interpolated to it."""
-    near = nearest_cached(target)
-    if near is None:
-        return None
-    name, start, x0 = near
+    straight line in parameter space (s from 0 to 1, ``max_steps`` points at most); when
+    that walk does not arrive (the branch folds back, or it crawls), from the next nearest,
+    up to ``tries`` cached orbits. None when no cached orbit can be interpolated to it;
+    else the first walk that arrived, or the last that did not."""
     say = progress or (lambda m: None)
-    num, _ = _differences(start, target)
-    say(f"continuing cached orbit {name!r} to the target along s in [0, 1] "
-        f"({len(num)} parameters: {', '.join(num[:6])}{', ...' if len(num) > 6 else ''})")
-    branch, _ = _walk(lambda s: interpolate_params(start, target, s), unknowns_of(x0), 0.0,
-                      1.0, ds=ds, ds_max=ds_max, max_steps=max_steps, progress=say,
-                      on_point=None, label=f"from {name}")
-    if branch.status is not ArclengthStatus.COMPLETED:
-        return ContinuedOrbit(branch, None, target)
-    return ContinuedOrbit(branch, find_orbit(target, branch.end.u), target)
+    out = None
+    for name, start, x0 in cached_by_distance(target)[:tries]:
+        num, _ = _differences(start, target)
+        say(f"continuing cached orbit {name!r} to the target along s in [0, 1] "
+            f"({len(num)} parameters: {', '.join(num[:6])}{', ...' if len(num) > 6 else ''})")
+        branch, _ = _walk(lambda s, a=start: interpolate_params(a, target, s),
+                          unknowns_of(x0), 0.0, 1.0, ds=ds, ds_max=ds_max,
+                          max_steps=max_steps, progress=say, on_point=None,
+                          label=f"from {name}")
+        if branch.status is ArclengthStatus.COMPLETED:
+            return ContinuedOrbit(branch, find_orbit(target, branch.end.u), target)
+        say(f"from {name}: {branch.status.value} ({branch.message})")
+        out = ContinuedOrbit(branch, None, target)
+    return out
