@@ -60,7 +60,7 @@ def start_state(p, case):
 
 
 def run(args) -> int:
-    from ..studies.sweep import PointStore, sweep
+    from ..studies.sweep import PointStore, SweepStatus, sweep
 
     p = params_from_args(args)
     check_range(p, "--param", args.param, args.lo, args.hi, args.step)
@@ -79,15 +79,18 @@ def run(args) -> int:
         print(json.dumps(jsonable(d), indent=2))
     else:
         _print_table(res)
-    return 0 if res.status == "completed" else 1
+    return 0 if res.status is SweepStatus.COMPLETED else 1
 
 
 def _print_table(res) -> None:
-    print(f"{res.path:>12s} stable  radius     v(m/s)  tF/tper  Tc/T(%)  xA-xG(m)  "
-          f"zB_min(cm)  apex(m)")
+    from ..analysis import PointKind
+    print(f"{res.path:>12s}  stable  radius     v(m/s)  tF/tper  Tc/T(%)  xA-xG(m)  "
+          f"zB_min(cm)  apex(m)   (* a point the walk made between grid values)")
     for pt in res.points:
         i = pt.indicators
-        print(f"{pt.value:12.5g} {'yes' if pt.stable else 'no ':>6s} {pt.spectral_radius:7.4f} "
+        mark = "*" if pt.kind is PointKind.EXTRA else " "
+        print(f"{pt.value:12.5g}{mark} {'yes' if pt.stable else 'no ':>6s} "
+              f"{pt.spectral_radius:7.4f} "
               f"{i['mean_velocity']:+9.3f} {i['flight_fraction']:8.3f} "
               f"{100 * i['cmske_ratio']:8.2f} {i['toe_ahead_of_com']:+9.3f} "
               f"{100 * i['min_ankle_height']:+11.2f} {i['apex_height']:8.3f}")
@@ -97,5 +100,16 @@ def _print_table(res) -> None:
     print(f"stability boundaries (radius = 1): {[round(v, 5) for v in s['stability_boundaries']]}")
     print(f"zero mean velocity at: {[round(v, 5) for v in s['zero_velocity']]}; "
           f"min z_B = 0 at: {[round(v, 5) for v in s['feasibility_boundaries']]}")
+    for b in s["bifurcations"]:
+        ang = f", angle {b['angle_deg']:.3f} deg" if "angle_deg" in b else ""
+        print(f"bifurcation: {b['type']} at {res.path} = {b['value']:.7f} ({b['direction']}"
+              f"{ang}{'' if b['located'] else ', not located to 1e-6'})")
+    prof = s["profile"]
+    if prof.get("points"):
+        print(f"per point: {prof['seconds_per_point']:.2f} s, "
+              f"{prof['iterations_per_point']:.2f} corrector iterations, "
+              f"{prof['variational_periods_per_point']:.2f} variational and "
+              f"{prof['plain_periods_per_point']:.2f} plain periods; "
+              f"{prof['failed_steps']} failed steps")
     for k, v in s["ends"].items():
         print(f"{k}: {v}")

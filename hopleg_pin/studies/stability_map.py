@@ -67,9 +67,9 @@ def stability_map(params: Params, x_path: str, x_grid: tuple[float, float, float
     spine = sweep(params, x_path, *x_grid, guess, store=store("spine", params, x_path, x_grid),
                   progress=lambda m: say(f"spine: {m}"))
     columns = []
-    for k, pt in enumerate(spine.points):
+    for k, pt in enumerate(spine.grid_points):
         p = replace_path(params, x_path, pt.value)
-        say(f"map: column {k + 1}/{len(spine.points)} at {x_path} = {pt.value:g}")
+        say(f"map: column {k + 1}/{len(spine.grid_points)} at {x_path} = {pt.value:g}")
         col = sweep(p, y_path, *y_grid, np.array(pt.touchdown_state),
                     store=store(f"col_{k:03d}", p, y_path, y_grid),
                     progress=lambda m, x=pt.value: say(f"  {x_path}={x:g}: {m}"))
@@ -88,12 +88,13 @@ def render(m: StabilityMap) -> str:
     """The map as text: one row per y value (top = largest), one column per x value.
     ``+`` stable forward (v > 0), ``-`` stable backward, ``o`` stable with |v| < 0.05 m/s,
     ``#`` stable and feasible (z_B > 0), ``x`` unstable, blank: no orbit found."""
-    ys = sorted({round(pt.value, 9) for c in m.columns for pt in c.sweep.points}, reverse=True)
+    ys = sorted({round(pt.value, 9) for c in m.columns for pt in c.sweep.grid_points},
+                reverse=True)
     lines = [f"{m.y_path:>10s} | " + " ".join(f"{c.x:>5g}" for c in m.columns)]
     for y in ys:
         cells = []
         for c in m.columns:
-            hit = [pt for pt in c.sweep.points if abs(pt.value - y) < 1e-9]
+            hit = [pt for pt in c.sweep.grid_points if abs(pt.value - y) < 1e-9]
             if not hit:
                 cells.append(" ")
                 continue
