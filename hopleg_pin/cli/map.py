@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import json
 
-from .common import add_common, interrupted, jsonable, out_dir, params_from_args, say
+from .common import add_common, interrupted, jsonable, out_dir, params_from_args
 from .sweep import check_range, start_state
+from .workers import ProgressBar, add_worker_options, runner_from_args
 
 __all__ = ["add_parser", "run"]
 
@@ -22,6 +23,7 @@ def add_parser(sub) -> None:
     sp.add_argument("--out", metavar="DIR",
                     help="keep every sub-sweep here (spine/, col_NNN/) and map.json; "
                          "rerunning the same map into DIR resumes it")
+    add_worker_options(sp)
     sp.set_defaults(func=run)
 
 
@@ -31,11 +33,16 @@ def run(args) -> int:
     p = params_from_args(args)
     check_range(p, "--x", args.x, *args.x_range, names=("--x-range LO", "HI", "STEP"))
     check_range(p, "--y", args.y, *args.y_range, names=("--y-range LO", "HI", "STEP"))
-    out = out_dir(args.out)
-    guess = start_state(p, args.case)
+    runner = runner_from_args(args)     # a scheduler is reached before anything is written
+    out = None
     try:
-        m = stability_map(p, args.x, tuple(args.x_range), args.y, tuple(args.y_range), guess,
-                          out=out, progress=say)
+        with runner:
+            out = out_dir(args.out)
+            guess = start_state(p, args.case)
+            with ProgressBar("map") as bar:
+                m = stability_map(p, args.x, tuple(args.x_range), args.y,
+                                  tuple(args.y_range), guess, out=out, runner=runner,
+                                  progress=bar.write, counts=bar)
     except KeyboardInterrupt:
         return interrupted("map", out, "the sweeps")
     if args.json:

@@ -7,6 +7,7 @@ import math
 
 from .common import (CliError, add_common, interrupted, jsonable, out_dir, params_from_args,
                      say)
+from .workers import ProgressBar, add_worker_options, runner_from_args
 
 __all__ = ["add_parser", "run", "check_range", "start_state"]
 
@@ -25,6 +26,7 @@ def add_parser(sub) -> None:
     sp.add_argument("--out", metavar="DIR",
                     help="write points.csv (one row per orbit, as found), sweep.json and "
                          "result.json here; rerunning the same sweep into DIR resumes it")
+    add_worker_options(sp)
     sp.set_defaults(func=run)
 
 
@@ -61,20 +63,21 @@ def start_state(p, case):
 
 
 def run(args) -> int:
-    from ..studies.sweep import PointStore, sweep
+    from ..studies.parallel import parallel_sweep
 
     p = params_from_args(args)
     check_range(p, "--param", args.param, args.lo, args.hi, args.step)
-    out = out_dir(args.out)
-    store = PointStore(out, p, args.param, args.lo, args.hi, args.step) if out else None
-    guess = start_state(p, args.case)
+    runner = runner_from_args(args, max_workers=2)   # the two directions: two tasks
+    out = None
     try:
-        res = sweep(p, args.param, args.lo, args.hi, args.step, guess, store=store,
-                    progress=say)
+        with runner:
+            out = out_dir(args.out)
+            guess = start_state(p, args.case)
+            with ProgressBar("sweep") as bar:
+                res = parallel_sweep(p, args.param, args.lo, args.hi, args.step, guess,
+                                     runner=runner, out=out, counts=bar)
     except KeyboardInterrupt:
         return interrupted("sweep", out, "the points")
-    if store is not None:
-        store.write_result(res, p)
     if args.json:
         d = dict(res.summary(), points=[pt.row() for pt in res.points])
         print(json.dumps(jsonable(d), indent=2))

@@ -1,10 +1,13 @@
 """Two-parameter stability map (the paper's Figure 8): sweeps in y along a sweep in x.
 
 The *spine* continues the start orbit in ``x`` (e.g. E0) over its grid; from every spine
-orbit a *column* continues it in ``y`` (e.g. K_v) over the y grid. Each sweep stores its
-points in its own sub-directory (``spine/``, ``col_000/``, ...), so an interrupted map
-resumes where it stopped. Per column the map reports the stable y range(s), where the radius
-crosses 1, where the mean velocity is zero and where the heel height z_B crosses 0.
+orbit a *column* continues it in ``y`` (e.g. K_v) over the y grid. The spine's two
+directions and then the columns are tasks of :mod:`.parallel` (in this process, in worker
+processes or on a Dask cluster: the same tasks, the same map). Each sweep stores its points
+in its own sub-directory (``spine/`` with ``spine/up/``, ``spine/down/``; ``col_000/``, ...),
+so an interrupted map resumes where it stopped. Per column the map reports the stable y
+ranges, where the radius crosses 1, where the mean velocity is zero and where the heel
+height z_B crosses 0.
 """
 
 from __future__ import annotations
@@ -14,12 +17,27 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-import numpy as np
-
 from ..params import Params, params_to_dict, replace_path
-from .sweep import PointStore, SweepResult, sweep
+from .continuation import get_path
+from .parallel import (Progress, SerialRunner, SweepTask, _Group, _Poller, _Scratch,
+                       _sweep_in, grid_size, run_tasks)
+from .sweep import SweepResult
 
-__all__ = ["MapColumn", "StabilityMap", "stability_map", "render"]
+__all__ = ["MapColumn", "StabilityMap", "stability_map", "render", "stable_ranges"]
+
+
+def stable_ranges(points) -> list[list[float]]:
+    """[lo, hi] of every run of consecutive stable points (sorted by value)."""
+    out, run = [], None
+    for pt in sorted(points, key=lambda p: p.value):
+        if pt.stable:
+            run = [pt.value, pt.value] if run is None else [run[0], pt.value]
+        elif run is not None:
+            out.append(run)
+            run = None
+    if run is not None:
+        out.append(run)
+    return out
 
 
 @dataclass(frozen=True)
@@ -28,7 +46,8 @@ class MapColumn:
     sweep: SweepResult
 
     def summary(self) -> dict:
-        return dict(x=self.x, **self.sweep.summary())
+        return dict(x=self.x, **self.sweep.summary(),
+                    stable_ranges=stable_ranges(self.sweep.points))
 
 
 @dataclass(frozen=True)
@@ -54,27 +73,51 @@ class StabilityMap:
 
 def stability_map(params: Params, x_path: str, x_grid: tuple[float, float, float],
                   y_path: str, y_grid: tuple[float, float, float], guess, *,
-                  out: Path | None = None,
-                  progress: Callable[[str], None] | None = None) -> StabilityMap:
+                  out: Path | None = None, runner=None,
+                  progress: Callable[[str], None] | None = None,
+                  counts: Callable[[Progress], None] | None = None,
+                  interval: float = 0.5) -> StabilityMap:
     """``x_grid`` and ``y_grid`` are (lo, hi, step); the start parameters must lie inside
-    both ranges. ``out``: the directory of the sub-sweeps (resumable)."""
+    both ranges. ``out``: the directory of the sub-sweeps (resumable); ``runner``: where the
+    tasks run (default: this process, see :func:`~.parallel.make_runner`); ``progress``:
+    text messages (and the sweeps' own messages when they run in this process);
+    ``counts``: :class:`~.parallel.Progress` from a background thread."""
     say = progress or (lambda m: None)
+    runner = runner or SerialRunner(say)
+    poller = _Poller(counts, interval)
+    with _Scratch(out, runner) as scratch, poller:
+        root = scratch.root
+        n_y = _grid_points(params, y_path, y_grid)
+        n_x = _grid_points(params, x_path, x_grid)
+        poller.stage, poller.extra_total = "spine", n_x * n_y
+        say(f"map: spine in {x_path} ({runner.description})")
+        spine = _sweep_in(runner, params, x_path, *x_grid, guess,
+                          None if root is None else root / "spine", "spine", poller)
+        tasks = []
+        for k, pt in enumerate(spine.points):
+            p = replace_path(params, x_path, pt.value)
+            store = None if root is None else root / f"col_{k:03d}"
+            tasks.append(SweepTask.make(f"col_{k:03d}", p, y_path, *y_grid,
+                                        pt.touchdown_state, store=store))
+            if store is not None:
+                poller.groups.append(_Group([store], float(get_path(p, y_path)), *y_grid))
+        poller.stage, poller.extra_total = "columns", 0
+        if root is None:
+            poller.extra_total = len(tasks) * n_y
+        say(f"map: {len(tasks)} columns in {y_path}")
 
-    def store(name, p, path, grid):
-        return None if out is None else PointStore(Path(out) / name, p, path, *grid)
+        def finished(rec):
+            t = next(t for t in tasks if t.name == rec.name)
+            if t.store is not None:      # the coordinator's record of the finished task
+                t.point_store().write_result(rec.result, t.params)
+            say(f"map: {rec.name} at {x_path} = {spine.points[int(rec.name[4:])].value:g}: "
+                f"{len(rec.result.points)} orbits, stable {y_path} in "
+                f"{stable_ranges(rec.result.points)} ({rec.seconds:.1f} s on {rec.worker})")
 
-    say(f"map: spine in {x_path}")
-    spine = sweep(params, x_path, *x_grid, guess, store=store("spine", params, x_path, x_grid),
-                  progress=lambda m: say(f"spine: {m}"))
-    columns = []
-    for k, pt in enumerate(spine.points):
-        p = replace_path(params, x_path, pt.value)
-        say(f"map: column {k + 1}/{len(spine.points)} at {x_path} = {pt.value:g}")
-        col = sweep(p, y_path, *y_grid, np.array(pt.touchdown_state),
-                    store=store(f"col_{k:03d}", p, y_path, y_grid),
-                    progress=lambda m, x=pt.value: say(f"  {x_path}={x:g}: {m}"))
-        columns.append(MapColumn(pt.value, col))
-    res = StabilityMap(x_path, y_path, spine, tuple(columns))
+        recs = run_tasks(runner, tasks, poller, on_record=finished)
+        columns = tuple(MapColumn(pt.value, recs[f"col_{k:03d}"].result)
+                        for k, pt in enumerate(spine.points))
+    res = StabilityMap(x_path, y_path, spine, columns)
     if out is not None:
         f = Path(out) / "map.json"
         tmp = f.with_name(f.name + ".part")
@@ -82,6 +125,10 @@ def stability_map(params: Params, x_path: str, x_grid: tuple[float, float, float
                                   indent=2, default=float) + "\n")
         tmp.replace(f)
     return res
+
+
+def _grid_points(params: Params, path: str, grid) -> int:
+    return grid_size(float(get_path(params, path)), *grid)
 
 
 def render(m: StabilityMap) -> str:

@@ -1,0 +1,265 @@
+"""Studies as tasks: the same map in one process, in worker processes and on a Dask cluster;
+a killed run resumes to the same result and leaves no process behind; an unreachable
+scheduler is a one-line error with nothing written."""
+
+from __future__ import annotations
+
+import csv
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hopleg_pin import load_params
+from hopleg_pin.studies.cache import load_cache, params_digest
+from hopleg_pin.studies.parallel import (PoolRunner, SweepTask, _pack, _unpack, grid_size,
+                                         read_points)
+from hopleg_pin.studies.stability_map import stability_map, stable_ranges
+from hopleg_pin.studies.sweep import SweepPoint
+
+#: the small map of these tests: 2 columns of case B (E0 950, 1000), K_v 0 and 0.05
+X_GRID = (950.0, 1000.0, 50.0)
+Y_GRID = (0.0, 0.05, 0.05)
+MAP_ARGS = ["map", "--case", "B", "--x-range", "950", "1000", "50",
+            "--y-range", "0", "0.05", "0.05"]
+
+
+def hopleg(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "hopleg_pin.cli", *args], capture_output=True,
+                          text=True, timeout=900, **kw)
+
+
+# ----------------------------------------------------------------------------- fast checks
+def test_params_travel_to_workers_unchanged():
+    p = load_params().case("B")
+    q = _unpack(_pack(p))
+    assert q == p and params_digest(q) == params_digest(p) and q.case("A") == p.case("A")
+    import pickle
+    pickle.dumps(SweepTask.make("t", p, "control.Kv", -1, 1, 0.1, np.zeros(12)))
+
+
+def test_grid_size_and_stable_ranges():
+    assert grid_size(0.0, -2.0, 2.0, 0.1) == 41
+    assert grid_size(1000.0, 500.0, 1500.0, 100.0) == 11
+    assert grid_size(0.4, 0.4, 0.55, 0.05) == 4
+    pts = [SweepPoint(v, 0, s, 0.5, {}, ()) for v, s in
+           [(0.3, True), (0.0, False), (0.1, True), (0.2, True), (0.4, False), (0.5, True)]]
+    assert stable_ranges(pts) == [[0.1, 0.3], [0.5, 0.5]]
+    assert stable_ranges([]) == []
+
+
+def test_points_of_a_store_being_written_are_read_whole(tmp_path):
+    header = "value,direction,stable,spectral_radius"
+    (tmp_path / "points.csv").write_text(header + "\n" + "0.1,1,1,0.5")   # row still open
+    assert read_points(tmp_path) == []
+    assert read_points(tmp_path / "missing") == []
+
+
+def test_an_error_in_a_worker_reaches_the_coordinator_and_the_workers_end():
+    """A task that fails (here: its start value outside its range) raises in the
+    coordinator with the worker's message; the pool is stopped, no worker is left."""
+    p = load_params().case("A")
+    bad = SweepTask.make("bad", p, "control.Kv", 1.0, 2.0, 0.1, np.zeros(12))
+    runner = PoolRunner(2)
+    workers = [w.pid for w in runner._get_pool()._pool]
+    assert len(workers) == 2
+    with pytest.raises(ValueError, match="outside"):
+        with runner:
+            list(runner.run([bad]))
+    assert not _gone(workers)
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--workers", "0"], "--workers: '0'"),
+    (["--workers", "two"], "--workers: 'two'"),
+    (["--scheduler", "nowhere"], "--scheduler: 'nowhere'"),
+])
+def test_bad_worker_options_are_one_line_errors(args, needle, tmp_path):
+    r = hopleg(*MAP_ARGS, *args, "--out", str(tmp_path / "m"))
+    assert r.returncode == 2, r.stderr
+    assert needle in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "m").exists()
+
+
+def test_unreachable_scheduler_is_one_line_error_and_nothing_written(tmp_path):
+    import socket
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()                                    # a port nobody listens on
+    addr = f"tcp://127.0.0.1:{port}"
+    t0 = time.time()
+    r = hopleg(*MAP_ARGS, "--scheduler", addr, "--out", str(tmp_path / "m"), "--json")
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and addr in lines[0] and "Traceback" not in r.stderr, r.stderr
+    assert r.stdout == "" and not (tmp_path / "m").exists()
+    assert time.time() - t0 < 60
+
+
+# ------------------------------------------------------------------- one map, many runners
+def _descendants(pid: int) -> set[int]:
+    kids = {}
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                stat = (d / "stat").read_text()
+            except OSError:
+                continue
+            fields = stat[stat.rfind(")") + 2:].split()
+            if fields[0] != "Z":
+                kids.setdefault(int(fields[1]), set()).add(int(d.name))
+    out, todo = set(), [pid]
+    while todo:
+        for c in kids.get(todo.pop(), ()):
+            if c not in out:
+                out.add(c)
+                todo.append(c)
+    return out
+
+
+def _alive(pids) -> set[int]:
+    out = set()
+    for c in pids:
+        try:
+            stat = Path(f"/proc/{c}/stat").read_text()
+        except OSError:
+            continue
+        if stat[stat.rfind(")") + 2:].split()[0] != "Z":
+            out.add(c)
+    return out
+
+
+def _case_b():
+    return load_params().case("B"), np.array(load_cache()["B"]["touchdown_state"])
+
+
+@pytest.fixture(scope="module")
+def serial_map(tmp_path_factory):
+    """The reference: the small map in this process, one task after the other."""
+    p, x0 = _case_b()
+    out = tmp_path_factory.mktemp("serial")
+    return stability_map(p, "control.E0", X_GRID, "control.Kv", Y_GRID, x0, out=out), out
+
+
+def _stored_columns(out: Path) -> dict:
+    """{(x index, y): (spectral radius, touchdown state)} of a map's stores."""
+    got = {}
+    for k in range(2):
+        for pt in read_points(out / f"col_{k:03d}"):
+            got[(k, round(pt.value, 9))] = (pt.spectral_radius, np.array(pt.touchdown_state))
+    return got
+
+
+def _same_json_as_serial(d, serial):
+    cols = [(c["x"], c["stable_ranges"], c["stability_boundaries"]) for c in d["columns"]]
+    ref = [(c.x, c.summary()["stable_ranges"], list(c.sweep.stability_boundaries))
+           for c in serial.columns]
+    assert [c[0] for c in cols] == [c[0] for c in ref]
+    for (x, sr, sb), (_, sr0, sb0) in zip(cols, ref):
+        np.testing.assert_allclose(sr, sr0, atol=1e-12)
+        np.testing.assert_allclose(sb, sb0, atol=1e-9)
+    pts = {(p["control.E0"], round(p["control.Kv"], 9)): p["spectral_radius"]
+           for p in d["points"]}
+    ref_pts = {(c.x, round(pt.value, 9)): pt.spectral_radius
+               for c in serial.columns for pt in c.sweep.points}
+    assert pts.keys() == ref_pts.keys()
+    for k in pts:
+        assert abs(pts[k] - ref_pts[k]) < 1e-9
+
+
+@pytest.mark.slow
+def test_map_on_a_dask_local_cluster_equals_the_serial_map(serial_map):
+    """A real dask.distributed LocalCluster on loopback, two worker processes: the CLI
+    connects to its scheduler and computes the same map as one process did."""
+    from distributed import LocalCluster
+    serial, _ = serial_map
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        r = hopleg(*MAP_ARGS, "--scheduler", cluster.scheduler_address, "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)                    # stdout is the JSON alone (bar on stderr)
+    _same_json_as_serial(d, serial)
+
+
+@pytest.mark.slow
+def test_scheduler_local_equals_the_serial_map(serial_map, tmp_path):
+    serial, ref_out = serial_map
+    r = hopleg(*MAP_ARGS, "--scheduler", "local", "--workers", "2", "--json",
+               "--out", str(tmp_path / "m"))
+    assert r.returncode == 0, r.stderr
+    _same_json_as_serial(json.loads(r.stdout), serial)
+    got, ref = _stored_columns(tmp_path / "m"), _stored_columns(ref_out)
+    assert got.keys() == ref.keys()
+    for k in ref:
+        np.testing.assert_allclose(got[k][1], ref[k][1], atol=1e-9, rtol=0)
+
+
+def _rows(f: Path) -> int:
+    return len(read_points(f.parent)) if f.exists() else 0
+
+
+def _run_until(cmd, ready, timeout=600):
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + timeout
+    kids = set()
+    while time.time() < deadline and proc.poll() is None:
+        kids |= _descendants(proc.pid)
+        if ready():
+            break
+        time.sleep(0.2)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
+    kids |= _descendants(proc.pid)
+    return proc, kids
+
+
+def _gone(pids, timeout=20.0) -> set[int]:
+    deadline = time.time() + timeout
+    while _alive(pids) and time.time() < deadline:
+        time.sleep(0.2)
+    return _alive(pids)
+
+
+@pytest.mark.slow
+def test_map_with_workers_killed_and_interrupted_resumes_to_the_serial_map(serial_map,
+                                                                           tmp_path):
+    """--workers 2 into --out: Ctrl-C (SIGINT to the parent) while the spine runs exits 130
+    with the resume hint and stops the workers; the resumed run is SIGKILLed while the
+    columns run, its workers die with it; the third run finishes the same map as the
+    serial one."""
+    serial, ref_out = serial_map
+    out = tmp_path / "m"
+    cmd = [sys.executable, "-m", "hopleg_pin.cli", *MAP_ARGS, "--workers", "2",
+           "--out", str(out), "--json"]
+    proc, kids = _run_until(cmd, lambda: _rows(out / "spine" / "down" / "points.csv") >= 1)
+    assert len(kids) >= 2                        # the two workers (and a resource tracker)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "interrupted; rerun the same command to resume" in err and "Traceback" not in err
+    assert not _gone(kids), "worker processes left after Ctrl-C"
+
+    proc, kids = _run_until(cmd, lambda: _rows(out / "col_000" / "points.csv") >= 1
+                            or _rows(out / "col_001" / "points.csv") >= 1)
+    assert len(kids) >= 2
+    proc.kill()
+    proc.communicate(timeout=60)
+    assert not _gone(kids), "worker processes left after SIGKILL of the parent"
+
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr
+    _same_json_as_serial(json.loads(r.stdout), serial)
+    got, ref = _stored_columns(out), _stored_columns(ref_out)
+    assert got.keys() == ref.keys()
+    for k in ref:
+        np.testing.assert_allclose(got[k][1], ref[k][1], atol=1e-9, rtol=0)
+    for k in range(2):                           # one row per orbit, none twice
+        rows = list(csv.DictReader((out / f"col_{k:03d}" / "points.csv").open()))
+        assert len(rows) == len({(r["direction"], r["value"]) for r in rows})
+    spine = list(csv.DictReader((out / "spine" / "points.csv").open()))
+    assert sorted(float(r["value"]) for r in spine) == [950.0, 1000.0]
