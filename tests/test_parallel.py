@@ -263,3 +263,22 @@ def test_map_with_workers_killed_and_interrupted_resumes_to_the_serial_map(seria
         assert len(rows) == len({(r["direction"], r["value"]) for r in rows})
     spine = list(csv.DictReader((out / "spine" / "points.csv").open()))
     assert sorted(float(r["value"]) for r in spine) == [950.0, 1000.0]
+
+
+@pytest.mark.slow
+def test_start_simulation_shows_a_bar_of_hops(capsys):
+    """The from-scratch start's simulation (homotopy.start_guess -> hybrid.simulate) counts
+    its hops on a bar on stderr, and the wrapped functions are restored afterwards."""
+    from hopleg_pin.cli.workers import simulation_progress
+    from hopleg_pin.hybrid import simulate as sim
+    from hopleg_pin.studies import homotopy
+    real = homotopy.simulate, sim.run_hybrid
+    p = load_params().case("A")
+    with simulation_progress():
+        x = homotopy.start_guess(p, 3)
+    assert (homotopy.simulate, sim.run_hybrid) == real
+    err = capsys.readouterr().err
+    assert "3/3" in err and "hop" in err
+    assert x.shape == (12,) and abs(x[1]) < 1e-9          # a touchdown state
+    # the same start state as without the bar
+    np.testing.assert_array_equal(x, homotopy.start_guess(p, 3))

@@ -7,7 +7,7 @@ import math
 
 from .common import (CliError, add_common, interrupted, jsonable, out_dir, params_from_args,
                      say)
-from .workers import ProgressBar, add_worker_options, runner_from_args
+from .workers import ProgressBar, add_worker_options, runner_from_args, simulation_progress
 
 __all__ = ["add_parser", "run", "check_range", "start_state"]
 
@@ -56,7 +56,8 @@ def check_range(p, opt: str, path: str, lo: float, hi: float, step: float,
 def start_state(p, case):
     """The touchdown state of the orbit at ``p`` (the one start policy of the commands)."""
     from ..studies.start import start_orbit
-    st = start_orbit(p, case, analyse=False, progress=say)
+    with simulation_progress():          # a bar of hops if the start is simulated
+        st = start_orbit(p, case, analyse=False, progress=say)
     if not st.converged:
         raise CliError(f"no orbit at the start parameters ({st.message})")
     return st.orbit.touchdown_state

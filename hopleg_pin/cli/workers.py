@@ -6,10 +6,11 @@ from __future__ import annotations
 import os
 import sys
 import threading
+from contextlib import contextmanager
 
 from .common import CliError
 
-__all__ = ["add_worker_options", "runner_from_args", "ProgressBar"]
+__all__ = ["add_worker_options", "runner_from_args", "ProgressBar", "simulation_progress"]
 
 
 def _positive_int(text: str) -> int:
@@ -87,3 +88,43 @@ class ProgressBar:
 
     def __exit__(self, *exc):
         self.close()
+
+
+@contextmanager
+def simulation_progress(desc: str = "start: simulating"):
+    """A bar of simulated hops for the start simulations run inside (the from-scratch start
+    of ``first_orbit``: ``studies.homotopy.start_guess`` -> ``hybrid.simulate``).
+
+    It works from outside, without a keyword in those modules: the ``simulate`` that
+    studies/homotopy.py calls is wrapped to learn the number of hops asked for, and the
+    engine's ``run_hybrid`` as hybrid/simulate.py calls it is wrapped to count the touchdowns
+    its stop test sees. Both names are restored on exit; only this process is affected."""
+    from ..hybrid import simulate as sim
+    from ..studies import homotopy
+    real_sim, real_run = homotopy.simulate, sim.run_hybrid
+    state: dict = {}
+
+    def simulate_counted(*a, hops: int = 10, **k):
+        state.update(bar=ProgressBar(desc, unit="hop"), hops=hops, n=0)
+        try:
+            return real_sim(*a, hops=hops, **k)
+        finally:
+            state.pop("bar").close()
+
+    def run_counted(*a, stop=None, **k):
+        bar = state.get("bar")
+        if bar is None or stop is None:
+            return real_run(*a, stop=stop, **k)
+
+        def stop_counted(ev):
+            if ev.name == "touchdown":
+                state["n"] += 1
+                bar.hop(state["n"], state["hops"])
+            return stop(ev)
+        return real_run(*a, stop=stop_counted, **k)
+
+    homotopy.simulate, sim.run_hybrid = simulate_counted, run_counted
+    try:
+        yield
+    finally:
+        homotopy.simulate, sim.run_hybrid = real_sim, real_run

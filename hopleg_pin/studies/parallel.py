@@ -277,7 +277,7 @@ class DaskRunner:
         futs = [self.client.submit(run_task, t, pure=False, key=f"hopleg-{t.name}-{os.getpid()}"
                                    f"-{time.monotonic_ns()}") for t in tasks]
         self._futures.extend(futs)
-        for f in as_completed(futs):
+        for f in as_completed(futs, loop=self.client.loop):
             yield f.result()
 
     def close(self, abort: bool = False) -> None:
