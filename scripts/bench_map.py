@@ -9,6 +9,7 @@ indicators, as a sweep point gets them), for the cost of a continuation point ag
 
     python scripts/bench_map.py [--full] [--json]
     python scripts/bench_map.py --profile [--json]     # counts per point, one process
+    python scripts/bench_map.py --profile --markdown FILE.json   # the table of a saved --json
 
 ``points``: the orbits of the map (its columns' points); ``seconds_per_point``: the
 one-worker wall time over them (the spine, failed steps and bisections included).
@@ -104,6 +105,8 @@ class Counter:
     def __init__(self):
         self.n = defaultdict(int)
         self.t = defaultdict(float)
+        self.solves: list[dict] = []      # one per Newton run, in the order they ran
+        self._open: dict = {}            # id(problem) -> counts of the running solve
 
     def add(self, key, dt, n=1):
         self.n[key] += n
@@ -121,8 +124,10 @@ def instrumented(c: Counter):
         try:
             return period(self, x0, variational=variational)
         finally:
-            c.add("variational period" if variational else "plain period",
-                  time.perf_counter() - t)
+            kind = "variational period" if variational else "plain period"
+            c.add(kind, time.perf_counter() - t)
+            if id(self) in c._open:
+                c._open[id(self)][kind] += 1
 
     def fd_w(self, *a, **k):
         t = time.perf_counter()
@@ -132,9 +137,19 @@ def instrumented(c: Counter):
             c.add("finite-difference Jacobian", time.perf_counter() - t)
 
     def newton_w(*a, **k):
+        prob = getattr(a[0], "__self__", None)      # find_orbit passes prob.residual
+        mine = c._open.setdefault(id(prob), defaultdict(int))
         t = time.perf_counter()
-        sol = newton(*a, **k)
+        try:
+            sol = newton(*a, **k)
+        finally:
+            c._open.pop(id(prob), None)
         dt = time.perf_counter() - t
+        ctl = getattr(getattr(prob, "params", None), "control", None)
+        c.solves.append(dict(E0=getattr(ctl, "E0", None), Kv=getattr(ctl, "Kv", None),
+                             converged=bool(sol.converged), iterations=int(sol.iterations),
+                             variational_periods=mine["variational period"],
+                             plain_periods=mine["plain period"], seconds=round(dt, 3)))
         c.add("orbit solve (Newton run)", dt)
         c.add("Newton iteration", 0.0, sol.iterations)
         if not sol.converged:
@@ -168,7 +183,7 @@ def profile(grid) -> dict:
     return dict(case="B", x_range=list(grid["x"]), y_range=list(grid["y"]), wall_s=round(t, 2),
                 points=points, spine_points=len(m.spine.points),
                 seconds_per_point=round(t / points, 3), cached_solve_s=round(solve_s, 3),
-                rows=rows)
+                rows=rows, solves=c.solves)
 
 
 def markdown(d: dict) -> str:
@@ -183,6 +198,13 @@ def markdown(d: dict) -> str:
         pps = "" if r["what"].startswith("Newton iteration") else r["per_point_s"]
         out.append(f"| {r['what']} | {r['count']} | {r['per_point']} | {sec} | {pps} | "
                    f"{'' if r['what'].startswith('Newton iteration') else each} |")
+    out += ["", "Every orbit solve (Newton run) in the order it ran:", "",
+            "| E0 (J) | K_v (m) | converged | Newton iterations | variational periods | "
+            "plain periods | time (s) |", "|---:|---:|---|---:|---:|---:|---:|"]
+    for r in d["solves"]:
+        out.append(f"| {r['E0']:g} | {r['Kv']:g} | {'yes' if r['converged'] else 'no'} | "
+                   f"{r['iterations']} | {r['variational_periods']} | {r['plain_periods']} | "
+                   f"{r['seconds']} |")
     return "\n".join(out)
 
 
@@ -193,7 +215,12 @@ def main() -> int:
     ap.add_argument("--profile", action="store_true",
                     help="count Newton iterations, periods and failed solves per orbit")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--markdown", metavar="FILE",
+                    help="with --profile: print the Markdown table of a saved --profile --json")
     args = ap.parse_args()
+    if args.profile and args.markdown:
+        print(markdown(json.loads(Path(args.markdown).read_text())))
+        return 0
     grid = FULL if args.full else SMALL
     if args.profile:
         d = profile(grid)

@@ -282,3 +282,59 @@ def test_start_simulation_shows_a_bar_of_hops(capsys):
     assert x.shape == (12,) and abs(x[1]) < 1e-9          # a touchdown state
     # the same start state as without the bar
     np.testing.assert_array_equal(x, homotopy.start_guess(p, 3))
+
+
+class _ScriptedRunner:
+    """Stands in for the workers: each direction task 'finds' the given points (written to
+    its store as a worker would) and returns them as its sweep's result."""
+
+    shares_files = True
+    description = "scripted"
+
+    def __init__(self, points_of):
+        self.points_of = points_of
+
+    def run(self, tasks):
+        from hopleg_pin.studies.parallel import TaskRecord
+        from hopleg_pin.studies.sweep import SweepResult
+        for t in tasks:
+            d = t.direction
+            pts = self.points_of[d]
+            store = t.point_store()
+            if store is not None:
+                store.open()
+                for p in pts:
+                    store.add(p)
+                store.set_end(d, f"reached {d}")
+            shown = sorted(pts, key=lambda p: p.value)
+            yield TaskRecord(t.name, SweepResult(t.path, 0.4, tuple(shown),
+                                                 {d: f"reached {d}"}), 0.0, "here")
+
+
+@pytest.mark.parametrize("with_store", [True, False])
+def test_direction_results_are_assembled_by_sweep_itself(tmp_path, with_store):
+    """The two direction tasks' points make one sweep: the start once, both walks, the
+    boundaries computed by sweep() from the combined store (which solves nothing here:
+    every point and both ends are recorded)."""
+    from hopleg_pin.studies.parallel import _Poller, _sweep_in
+    from hopleg_pin.studies.sweep import INDICATORS
+    p = load_params().case("A")                           # K_v = 0.4
+
+    def pt(v, d, radius):
+        ind = dict.fromkeys(INDICATORS, 0.0)
+        ind["mean_velocity"] = v - 0.42
+        return SweepPoint(v, d, radius < 1, radius, ind, tuple(float(i) for i in range(12)))
+    start = pt(0.4, 0, 0.95)
+    runner = _ScriptedRunner({"up": [start, pt(0.45, 1, 1.05), pt(0.5, 1, 1.1)],
+                              "down": [start, pt(0.35, -1, 0.9)]})
+    root = tmp_path / "s" if with_store else None
+    res = _sweep_in(runner, p, "control.Kv", 0.35, 0.5, 0.05, start.touchdown_state, root,
+                    "sweep", _Poller(None))
+    assert [q.value for q in res.points] == [0.35, 0.4, 0.45, 0.5]
+    assert res.stability_boundaries == pytest.approx((0.425,))
+    assert res.zero_velocity == pytest.approx((0.42,))
+    assert res.ends == {"up": "reached up", "down": "reached down"}
+    if with_store:
+        rows = list(csv.DictReader((root / "points.csv").open()))
+        assert sorted(float(r["value"]) for r in rows) == [0.35, 0.4, 0.45, 0.5]
+        assert json.loads((root / "result.json").read_text())["points"] == 4

@@ -354,7 +354,13 @@ def read_points(directory: Path | str) -> list[SweepPoint]:
 
 
 def _key(p: SweepPoint) -> tuple:
-    return p.direction, round(p.value, 12)
+    """A row's identity: the start once; a walked point by its value and orbit (a branch
+    through a fold may pass the same value twice)."""
+    return (0, p.value) if p.direction == 0 else (p.direction, p.value, p.touchdown_state)
+
+
+def _completed(res: SweepResult) -> bool:
+    return getattr(res.status, "value", res.status) == "completed"
 
 
 class _Group:
@@ -458,10 +464,13 @@ def _assemble(params: Params, path: str, lo: float, hi: float, step: float, gues
     store (which then holds every point and how both directions ended)."""
     recs = [records[f"{name}/{d}"] for d in DIRECTIONS]
     for r in recs:
-        if r.result.status != "completed":
+        if not _completed(r.result):
             return r.result          # the start failed: the same for both directions
     group.sync()
     for d, r in zip(DIRECTIONS, recs):
+        if hasattr(store, "set_bifurcations"):      # located on this direction's walk
+            store.set_bifurcations(d, [b for b in getattr(r.result, "bifurcations", ())
+                                       if b.get("direction") == d])
         store.set_end(d, r.result.ends[d])
     res = sweep(params, path, lo, hi, step, guess,
                 store=PointStore(store.dir, params, path, lo, hi, step))
@@ -501,9 +510,14 @@ def _sweep_in(runner, params, path, lo, hi, step, guess, root: Path | None, name
         with tempfile.TemporaryDirectory(prefix="hopleg-") as tmp:
             store = PointStore(Path(tmp), params, path, lo, hi, step)
             store.open()
-            for r in recs.values():
-                for p in r.result.points:
-                    store.add(p)
+            seen = set()
+            for d in DIRECTIONS:
+                # a result lists the down walk reversed (by value): store it in walk order
+                pts = recs[f"{name}/{d}"].result.points
+                for p in (pts if d == "up" else reversed(pts)):
+                    if _key(p) not in seen:
+                        seen.add(_key(p))
+                        store.add(p)
             group = _Group([], v0, lo, hi, step)
             return _assemble(params, path, lo, hi, step, guess, store, recs, name, group)
     store = PointStore(Path(root), params, path, lo, hi, step)
