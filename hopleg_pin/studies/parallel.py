@@ -60,7 +60,7 @@ from .sweep import PointStore, SweepPoint, SweepResult, sweep
 
 __all__ = ["SweepTask", "TaskRecord", "Progress", "run_task", "SerialRunner", "PoolRunner",
            "DaskRunner", "make_runner", "SchedulerError", "direction_tasks", "parallel_sweep",
-           "grid_size", "run_tasks"]
+           "grid_size", "run_tasks", "SweepSpec", "sweeps_as_tasks", "read_points"]
 
 DIRECTIONS = ("up", "down")
 #: ``sweep()`` walks one direction of the whole range when it takes ``directions``
@@ -500,32 +500,90 @@ class _Scratch:
             shutil.rmtree(self.tmp, ignore_errors=True)
 
 
+@dataclass(frozen=True)
+class SweepSpec:
+    """One sweep of a study: its name (e.g. "spine", "col_003"), its inputs and the
+    directory of its store (None: kept in memory)."""
+
+    name: str
+    params: Params
+    path: str
+    lo: float
+    hi: float
+    step: float
+    guess: tuple
+    root: Path | None = None
+
+
+def _from_results(spec: SweepSpec, recs: dict) -> SweepResult:
+    """A sweep assembled from its direction results alone (no store shared with the
+    workers): their points written into a temporary combined store, in walk order."""
+    with tempfile.TemporaryDirectory(prefix="hopleg-") as tmp:
+        store = PointStore(Path(tmp), spec.params, spec.path, spec.lo, spec.hi, spec.step)
+        store.open()
+        seen = set()
+        for d in DIRECTIONS:
+            # a result lists the down walk reversed (by value): store it in walk order
+            pts = recs[f"{spec.name}/{d}"].result.points
+            for p in (pts if d == "up" else reversed(pts)):
+                if _key(p) not in seen:
+                    seen.add(_key(p))
+                    store.add(p)
+        v0 = float(get_path(spec.params, spec.path))
+        return _assemble(spec.params, spec.path, spec.lo, spec.hi, spec.step, spec.guess,
+                         store, recs, spec.name, _Group([], v0, spec.lo, spec.hi, spec.step))
+
+
+def sweeps_as_tasks(runner, specs: Sequence[SweepSpec], poller: _Poller,
+                    on_sweep: Callable[[SweepSpec, SweepResult], None] | None = None
+                    ) -> list[SweepResult]:
+    """Several sweeps, each as its two direction tasks, all submitted at once (so that N
+    workers stay busy to the end); a sweep is assembled as soon as both its tasks are done
+    (``on_sweep`` is then called). Results in the order of ``specs``."""
+    tasks, of, groups, stores = [], {}, {}, {}
+    for spec in specs:
+        ts = direction_tasks(spec.name, spec.params, spec.path, spec.lo, spec.hi, spec.step,
+                             spec.guess, spec.root)
+        tasks += ts
+        of.update({t.name: (spec, t) for t in ts})
+        if spec.root is not None:
+            store = PointStore(Path(spec.root), spec.params, spec.path, spec.lo, spec.hi,
+                               spec.step)
+            store.open()        # refuses another sweep in the directory before any work
+            v0 = float(get_path(spec.params, spec.path))
+            groups[spec.name] = _Group([t.store for t in ts], v0, spec.lo, spec.hi,
+                                       spec.step, combined=store)
+            stores[spec.name] = store
+            poller.groups.append(groups[spec.name])
+    recs: dict[str, TaskRecord] = {}
+    results: dict[str, SweepResult] = {}
+
+    def finished(rec: TaskRecord) -> None:
+        spec, t = of[rec.name]
+        recs[rec.name] = rec
+        if t.store is not None:         # the coordinator's record of the finished task
+            t.point_store().write_result(rec.result, spec.params)
+        if all(f"{spec.name}/{d}" in recs for d in DIRECTIONS):
+            if spec.root is None:
+                res = _from_results(spec, recs)
+            else:
+                res = _assemble(spec.params, spec.path, spec.lo, spec.hi, spec.step,
+                                spec.guess, stores[spec.name], recs, spec.name,
+                                groups[spec.name])
+            results[spec.name] = res
+            if on_sweep is not None:
+                on_sweep(spec, res)
+
+    run_tasks(runner, tasks, poller, on_record=finished)
+    return [results[spec.name] for spec in specs]
+
+
 def _sweep_in(runner, params, path, lo, hi, step, guess, root: Path | None, name: str,
               poller: _Poller) -> SweepResult:
     """One sweep as its two direction tasks, stored in ``root`` (None: kept in memory)."""
-    v0 = float(get_path(params, path))
-    tasks = direction_tasks(name, params, path, lo, hi, step, guess, root)
-    if root is None:
-        recs = run_tasks(runner, tasks, poller)
-        with tempfile.TemporaryDirectory(prefix="hopleg-") as tmp:
-            store = PointStore(Path(tmp), params, path, lo, hi, step)
-            store.open()
-            seen = set()
-            for d in DIRECTIONS:
-                # a result lists the down walk reversed (by value): store it in walk order
-                pts = recs[f"{name}/{d}"].result.points
-                for p in (pts if d == "up" else reversed(pts)):
-                    if _key(p) not in seen:
-                        seen.add(_key(p))
-                        store.add(p)
-            group = _Group([], v0, lo, hi, step)
-            return _assemble(params, path, lo, hi, step, guess, store, recs, name, group)
-    store = PointStore(Path(root), params, path, lo, hi, step)
-    store.open()        # refuses another sweep in the directory before any work
-    group = _Group([t.store for t in tasks], v0, lo, hi, step, combined=store)
-    poller.groups.append(group)
-    recs = run_tasks(runner, tasks, poller)
-    return _assemble(params, path, lo, hi, step, guess, store, recs, name, group)
+    spec = SweepSpec(name, params, path, float(lo), float(hi), float(step),
+                     tuple(float(x) for x in guess), None if root is None else Path(root))
+    return sweeps_as_tasks(runner, [spec], poller)[0]
 
 
 def parallel_sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *,

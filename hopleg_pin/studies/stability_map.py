@@ -2,12 +2,12 @@
 
 The *spine* continues the start orbit in ``x`` (e.g. E0) over its grid; from every spine
 orbit a *column* continues it in ``y`` (e.g. K_v) over the y grid. The spine's two
-directions and then the columns are tasks of :mod:`.parallel` (in this process, in worker
-processes or on a Dask cluster: the same tasks, the same map). Each sweep stores its points
-in its own sub-directory (``spine/`` with ``spine/up/``, ``spine/down/``; ``col_000/``, ...),
-so an interrupted map resumes where it stopped. Per column the map reports the stable y
-ranges, where the radius crosses 1, where the mean velocity is zero and where the heel
-height z_B crosses 0.
+directions, then the two directions of every column, are tasks of :mod:`.parallel` (in this
+process, in worker processes or on a Dask cluster: the same tasks, the same map). Each sweep
+stores its points in its own sub-directory (``spine/``, ``col_000/``, ..., each with the
+``up/`` and ``down/`` stores of its tasks), so an interrupted map resumes where it stopped.
+Per column the map reports the stable y ranges, where the radius crosses 1, where the mean
+velocity is zero and where the heel height z_B crosses 0.
 """
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from typing import Callable
 
 from ..params import Params, params_to_dict, replace_path
 from .continuation import get_path
-from .parallel import (Progress, SerialRunner, SweepTask, _Group, _Poller, _Scratch,
-                       _sweep_in, grid_size, run_tasks)
+from .parallel import (Progress, SerialRunner, SweepSpec, _Poller, _Scratch, _sweep_in,
+                       grid_size, sweeps_as_tasks)
 from .sweep import SweepResult
 
 __all__ = ["MapColumn", "StabilityMap", "stability_map", "render", "stable_ranges"]
@@ -93,30 +93,22 @@ def stability_map(params: Params, x_path: str, x_grid: tuple[float, float, float
         say(f"map: spine in {x_path} ({runner.description})")
         spine = _sweep_in(runner, params, x_path, *x_grid, guess,
                           None if root is None else root / "spine", "spine", poller)
-        tasks = []
+        specs = []
         for k, pt in enumerate(spine.points):
             p = replace_path(params, x_path, pt.value)
-            store = None if root is None else root / f"col_{k:03d}"
-            tasks.append(SweepTask.make(f"col_{k:03d}", p, y_path, *y_grid,
-                                        pt.touchdown_state, store=store))
-            if store is not None:
-                poller.groups.append(_Group([store], float(get_path(p, y_path)), *y_grid))
-        poller.stage, poller.extra_total = "columns", 0
-        if root is None:
-            poller.extra_total = len(tasks) * n_y
-        say(f"map: {len(tasks)} columns in {y_path}")
+            specs.append(SweepSpec(f"col_{k:03d}", p, y_path, *map(float, y_grid),
+                                   tuple(pt.touchdown_state),
+                                   None if root is None else root / f"col_{k:03d}"))
+        poller.stage = "columns"
+        poller.extra_total = 0 if root is not None else len(specs) * n_y
+        say(f"map: {len(specs)} columns in {y_path}, each as its two directions")
 
-        def finished(rec):
-            t = next(t for t in tasks if t.name == rec.name)
-            if t.store is not None:      # the coordinator's record of the finished task
-                t.point_store().write_result(rec.result, t.params)
-            say(f"map: {rec.name} at {x_path} = {spine.points[int(rec.name[4:])].value:g}: "
-                f"{len(rec.result.points)} orbits, stable {y_path} in "
-                f"{stable_ranges(rec.result.points)} ({rec.seconds:.1f} s on {rec.worker})")
+        def finished(spec, res):
+            say(f"map: {spec.name} at {x_path} = {get_path(spec.params, x_path):g}: "
+                f"{len(res.points)} orbits, stable {y_path} in {stable_ranges(res.points)}")
 
-        recs = run_tasks(runner, tasks, poller, on_record=finished)
-        columns = tuple(MapColumn(pt.value, recs[f"col_{k:03d}"].result)
-                        for k, pt in enumerate(spine.points))
+        cols = sweeps_as_tasks(runner, specs, poller, on_sweep=finished)
+        columns = tuple(MapColumn(pt.value, c) for pt, c in zip(spine.points, cols))
     res = StabilityMap(x_path, y_path, spine, columns)
     if out is not None:
         f = Path(out) / "map.json"
