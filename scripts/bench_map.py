@@ -7,7 +7,7 @@ runs start from the cached orbit of B and write into fresh temporary stores. Als
 cached solve of the same start orbit (Newton from its cached state, with multipliers and
 indicators, as a sweep point gets them), for the cost of a continuation point against it.
 
-    python scripts/bench_map.py [--full] [--json]
+    python scripts/bench_map.py [--full] [--json] [--x-range LO HI STEP] [--y-range LO HI STEP]
     python scripts/bench_map.py --profile [--json]     # counts per point, one process
     python scripts/bench_map.py --profile --markdown FILE.json   # the table of a saved --json
 
@@ -214,6 +214,10 @@ def main() -> int:
                     help="the map of issue 8: --x-range 500 1500 100 --y-range -2 2 0.1")
     ap.add_argument("--profile", action="store_true",
                     help="count Newton iterations, periods and failed solves per orbit")
+    ap.add_argument("--x-range", nargs=3, type=float, metavar=("LO", "HI", "STEP"),
+                    help="another E0 grid of case B")
+    ap.add_argument("--y-range", nargs=3, type=float, metavar=("LO", "HI", "STEP"),
+                    help="another K_v grid of case B")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--markdown", metavar="FILE",
                     help="with --profile: print the Markdown table of a saved --profile --json")
@@ -221,7 +225,11 @@ def main() -> int:
     if args.profile and args.markdown:
         print(markdown(json.loads(Path(args.markdown).read_text())))
         return 0
-    grid = FULL if args.full else SMALL
+    grid = dict(FULL if args.full else SMALL)
+    if args.x_range:
+        grid["x"] = tuple(args.x_range)
+    if args.y_range:
+        grid["y"] = tuple(args.y_range)
     if args.profile:
         d = profile(grid)
         print(json.dumps(d, indent=2) if args.json else markdown(d))
