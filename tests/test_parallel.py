@@ -270,13 +270,12 @@ def test_start_simulation_shows_a_bar_of_hops(capsys):
     """The from-scratch start's simulation (homotopy.start_guess -> hybrid.simulate) counts
     its hops on a bar on stderr, and the wrapped functions are restored afterwards."""
     from hopleg_pin.cli.workers import simulation_progress
-    from hopleg_pin.hybrid import simulate as sim
     from hopleg_pin.studies import homotopy
-    real = homotopy.simulate, sim.run_hybrid
+    real = homotopy.simulate
     p = load_params().case("A")
     with simulation_progress():
         x = homotopy.start_guess(p, 3)
-    assert (homotopy.simulate, sim.run_hybrid) == real
+    assert homotopy.simulate is real
     err = capsys.readouterr().err
     assert "3/3" in err and "hop" in err
     assert x.shape == (12,) and abs(x[1]) < 1e-9          # a touchdown state

@@ -95,36 +95,22 @@ def simulation_progress(desc: str = "start: simulating"):
     """A bar of simulated hops for the start simulations run inside (the from-scratch start
     of ``first_orbit``: ``studies.homotopy.start_guess`` -> ``hybrid.simulate``).
 
-    It works from outside, without a keyword in those modules: the ``simulate`` that
-    studies/homotopy.py calls is wrapped to learn the number of hops asked for, and the
-    engine's ``run_hybrid`` as hybrid/simulate.py calls it is wrapped to count the touchdowns
-    its stop test sees. Both names are restored on exit; only this process is affected."""
-    from ..hybrid import simulate as sim
+    From outside, without a keyword in studies/homotopy.py: the ``simulate`` it calls is
+    wrapped to pass simulate()'s own ``progress(done, hops)`` callback; restored on exit,
+    only this process is affected."""
     from ..studies import homotopy
-    real_sim, real_run = homotopy.simulate, sim.run_hybrid
-    state: dict = {}
+    real = homotopy.simulate
 
-    def simulate_counted(*a, hops: int = 10, **k):
-        state.update(bar=ProgressBar(desc, unit="hop"), hops=hops, n=0)
-        try:
-            return real_sim(*a, hops=hops, **k)
-        finally:
-            state.pop("bar").close()
+    def simulate_counted(*a, progress=None, **k):
+        with ProgressBar(desc, unit="hop") as bar:
+            def tick(done: int, total: int) -> None:
+                bar.hop(done, total)
+                if progress is not None:
+                    progress(done, total)
+            return real(*a, progress=tick, **k)
 
-    def run_counted(*a, stop=None, **k):
-        bar = state.get("bar")
-        if bar is None or stop is None:
-            return real_run(*a, stop=stop, **k)
-
-        def stop_counted(ev):
-            if ev.name == "touchdown":
-                state["n"] += 1
-                bar.hop(state["n"], state["hops"])
-            return stop(ev)
-        return real_run(*a, stop=stop_counted, **k)
-
-    homotopy.simulate, sim.run_hybrid = simulate_counted, run_counted
+    homotopy.simulate = simulate_counted
     try:
         yield
     finally:
-        homotopy.simulate, sim.run_hybrid = real_sim, real_run
+        homotopy.simulate = real
