@@ -204,8 +204,15 @@ def _rows(f: Path) -> int:
     return len(read_points(f.parent)) if f.exists() else 0
 
 
+def _sigint_default():
+    """In the child before exec: SIGINT at its default, as for a command typed in a terminal
+    (a test run in the background of a shell inherits SIGINT ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _run_until(cmd, ready, timeout=600):
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_sigint_default)
     deadline = time.time() + timeout
     kids = set()
     while time.time() < deadline and proc.poll() is None:
