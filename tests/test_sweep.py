@@ -82,7 +82,7 @@ def _cli(*args):
 
 @pytest.mark.parametrize("args,needle", [
     (["--param", "control.nope", "--from", "0", "--to", "1", "--step", "0.1"],
-     "--param: 'control.nope'"),
+     "--param: control.nope: unknown parameter 'nope'"),
     (["--param", "control.Kv", "--from", "1", "--to", "0", "--step", "0.1"],
      "--from 1 is above --to 0"),
     (["--param", "control.Kv", "--from", "0.5", "--to", "1", "--step", "0.1"],
