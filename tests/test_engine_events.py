@@ -78,3 +78,28 @@ def test_guards_crossing_apart_are_not_coincident():
     assert [e.name for e in run.events] == ["gx", "gy"]
     assert run.events[0].coincident == ()
     assert run.events[1].t - run.events[0].t == pytest.approx(1e-3, abs=1e-12)
+
+
+def test_lazy_step_interpolant_equals_scipys_dense_output():
+    """Steps without an event keep a lazily built interpolant: it equals scipy's dense
+    output of that step (built later, after the solver has moved on)."""
+    import math
+
+    from scipy.integrate import DOP853
+
+    from hopleg_pin.hybrid.engine import _lazy_state_dense_output
+
+    def rhs(x):
+        return np.array([x[1], -math.sin(x[0])])
+
+    solver = DOP853(lambda t, y: rhs(y), 0.0, np.array([1.0, 0.0]), 5.0, rtol=1e-10,
+                    atol=1e-10)
+    pairs = []
+    for _ in range(4):
+        solver.step()
+        pairs.append((_lazy_state_dense_output(solver, rhs, 2), solver.dense_output(),
+                      solver.t_old, solver.t))
+    for lazy, theirs, t0, t1 in pairs:
+        assert (lazy.t_min, lazy.t_max) == (t0, t1)
+        for t in np.linspace(t0, t1, 7):
+            np.testing.assert_allclose(lazy(t), theirs(t), rtol=0, atol=1e-14)

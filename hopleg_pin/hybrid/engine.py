@@ -212,23 +212,58 @@ def _state_dense_output(solver: DOP853, rhs: Callable, n: int):
     back to it if scipy's internals change.
     """
     try:
-        from scipy.integrate._ivp import dop853_coefficients as dc
-        from scipy.integrate._ivp.rk import Dop853DenseOutput
-        K = np.empty((solver.K_extended.shape[0], n))
-        K[:solver.n_stages + 1] = solver.K[:, :n]
-        h, y_old, t_old = solver.h_previous, solver.y_old[:n], solver.t_old
-        for st, (a, c) in enumerate(zip(solver.A_EXTRA, solver.C_EXTRA),
-                                    start=solver.n_stages + 1):
-            K[st] = rhs(y_old + np.dot(K[:st].T, a[:st]) * h)
-        F = np.empty((dc.INTERPOLATOR_POWER, n))
-        f_old = K[0]
-        dy = solver.y[:n] - y_old
-        F[0] = dy
-        F[1] = h * f_old - dy
-        F[2] = 2 * dy - h * (solver.f[:n] + f_old)
-        F[3:] = h * np.dot(solver.D, K)
-        return Dop853DenseOutput(t_old, solver.t, y_old.copy(), F)
+        return _build_state_dense(solver, solver.K[:, :n], solver.h_previous,
+                                  solver.y_old[:n], solver.t_old, solver.t, solver.y[:n],
+                                  solver.f[:n], rhs)
     except (AttributeError, ImportError):
+        return solver.dense_output()
+
+
+def _build_state_dense(solver, K_step, h, y_old, t_old, t, y, f, rhs):
+    """The state-only interpolant from one step's stages (see :func:`_state_dense_output`);
+    ``solver`` supplies only DOP853's constant tableau."""
+    from scipy.integrate._ivp import dop853_coefficients as dc
+    from scipy.integrate._ivp.rk import Dop853DenseOutput
+    n = K_step.shape[1]
+    K = np.empty((solver.K_extended.shape[0], n))
+    K[:solver.n_stages + 1] = K_step
+    for st, (a, c) in enumerate(zip(solver.A_EXTRA, solver.C_EXTRA),
+                                start=solver.n_stages + 1):
+        K[st] = rhs(y_old + np.dot(K[:st].T, a[:st]) * h)
+    F = np.empty((dc.INTERPOLATOR_POWER, n))
+    f_old = K[0]
+    dy = y - y_old
+    F[0] = dy
+    F[1] = h * f_old - dy
+    F[2] = 2 * dy - h * (f + f_old)
+    F[3:] = h * np.dot(solver.D, K)
+    return Dop853DenseOutput(t_old, t, y_old.copy(), F)
+
+
+class _LazyStateDense:
+    """The state-only interpolant of one step, built on first use: a step no event falls
+    in needs it only if the run is sampled (a shooting residual never is), and building it
+    costs three right-hand-side evaluations. Holds copies of the step's stages."""
+
+    __slots__ = ("t_min", "t_max", "_solver", "_args", "_rhs", "_dense")
+
+    def __init__(self, solver: DOP853, rhs: Callable, n: int):
+        self.t_min, self.t_max = solver.t_old, solver.t
+        self._solver, self._rhs, self._dense = solver, rhs, None
+        self._args = (solver.K[:, :n].copy(), solver.h_previous, solver.y_old[:n].copy(),
+                      solver.t_old, solver.t, solver.y[:n].copy(), solver.f[:n].copy())
+
+    def __call__(self, t):
+        if self._dense is None:
+            self._dense = _build_state_dense(self._solver, *self._args, self._rhs)
+        return self._dense(t)
+
+
+def _lazy_state_dense_output(solver: DOP853, rhs: Callable, n: int):
+    try:
+        return _LazyStateDense(solver, rhs, n) if hasattr(solver, "A_EXTRA") else \
+            solver.dense_output()
+    except AttributeError:
         return solver.dense_output()
 
 
@@ -307,7 +342,7 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
         if not np.all(np.isfinite(y_new)):
             return ts, xs, interps, None, RunStatus.NON_FINITE, \
                 f"state not finite at t={t_new}", ()
-        dense = None if variational else solver.dense_output()
+        dense = None   # built when a guard crossed in this step (else lazily, below)
         # earliest crossing among armed guards in this step
         hit, hit_t, crossings = None, math.inf, []
         try:
@@ -356,7 +391,7 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
         ts.append(t_new)
         xs.append(y_new.copy())
         if dense is None:
-            dense = _state_dense_output(solver, mode.rhs, n)
+            dense = _lazy_state_dense_output(solver, mode.rhs, n)
         interps.append(dense)
         if solver.status == "finished":
             if t_new >= t_stop:

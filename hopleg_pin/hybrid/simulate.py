@@ -14,6 +14,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..body.coords import NQ, XA, ZA
 from ..body.impact import cmske, friction_needed
 from ..body.leg import Leg, load_leg
 from ..errors import InputError
@@ -37,7 +38,7 @@ def default_touchdown_state(leg: Leg) -> np.ndarray:
                          f"allowed for the default touchdown state: E0 > {U:.1f} J "
                          f"(pass x0 for lower energies)")
     v = np.zeros(6)
-    v[1] = -math.sqrt(2.0 * (E0 - U) / leg.mass)
+    v[ZA] = -math.sqrt(2.0 * (E0 - U) / leg.mass)
     return np.concatenate([q, v])
 
 
@@ -138,8 +139,8 @@ def simulate(config: Params | Leg | str | Path | None = None, *, case: str | Non
     x0 = default_touchdown_state(leg) if x0 is None else np.asarray(x0, dtype=float)
     if x0.shape != (12,) or not np.all(np.isfinite(x0)):
         raise InputError(f"x0: got shape {x0.shape}; allowed: 12 finite numbers [q, v]")
-    if abs(x0[1]) > 1e-9:
-        raise InputError(f"x0: zA = {x0[1]} m; allowed: a touchdown state with zA = 0")
+    if abs(x0[ZA]) > 1e-9:
+        raise InputError(f"x0: zA = {x0[ZA]} m; allowed: a touchdown state with zA = 0")
     lim = leg.params.limits
     x_plus = system.impact(x0)
     key = system.stance_after_impact(x0)
@@ -217,7 +218,7 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
             continue
         t_lo = lo[0].t
         x = e0.x_minus
-        q, v = x[:6], x[6:]
+        q, v = x[:NQ], x[NQ:]
         H = leg.mass_matrix(q)
         T = 0.5 * float(v @ H @ v)
         Tc = cmske(H, v)
@@ -242,14 +243,15 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
             index=k, t_touchdown=e0.t, touchdown_state=tuple(float(a) for a in x),
             energy_before_impact=system.energy(x), kinetic_energy_before=T, cmske=Tc,
             cmske_ratio=Tc / T if T > 0 else math.nan,
-            effective_mass=2 * Tc / float(v[0] ** 2 + v[1] ** 2) if (v[0] or v[1]) else math.nan,
+            effective_mass=2 * Tc / float(v[XA] ** 2 + v[ZA] ** 2) if (v[XA] or v[ZA])
+            else math.nan,
             stance_time=t_lo - e0.t,
             flight_time=e1.t - t_lo, period=period, flight_fraction=(e1.t - t_lo) / period,
             apex_height=float(traj.q[fl, 1].max()) if fl.any() else 0.0,
             apex_com_height=float(zG.max()),
-            mean_velocity=(e1.x_minus[0] - e0.x_minus[0]) / period,
+            mean_velocity=(e1.x_minus[XA] - e0.x_minus[XA]) / period,
             min_ankle_height=float(zB.min()),
-            toe_ahead_of_com=float(q[0] - leg.com(q)[0]),
+            toe_ahead_of_com=float(q[XA] - leg.com(q)[0]),
             friction_needed=friction_needed(H), impulse_ratio=abs(P[0] / P[1]),
             # F_x / F_z diverges where F_z -> 0 at lift-off (F_x need not vanish with it)
             stance_force_ratio_max=float(np.max(np.abs(Fx[firm] / Fz[firm]))) if push.any()

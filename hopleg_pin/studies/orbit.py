@@ -31,6 +31,8 @@ import numpy as np
 from ..analysis import (FloquetResult, ShootingResult, ShootingStatus, SimulationFailed,
                         floquet, match_multipliers, monodromy_from_run, newton_solve,
                         poincare_jacobian, saltation_matrix)
+from ..body.coords import (DTH1, DTH12, DTH23, DTHR, DXA, DZA, NX, TH1, TH12, TH23, THR, XA,
+                           ZA)
 from ..body.leg import Leg
 from ..hybrid.engine import HybridRun, RunStatus, central_differences, run_hybrid
 from ..hybrid.leg_system import FLIGHT, LegHybridSystem
@@ -41,11 +43,11 @@ __all__ = ["UNKNOWNS", "OrbitProblem", "OrbitResult", "find_orbit", "unknowns_of
            "state_of", "orbit_indicators"]
 
 #: indices of the shooting unknowns in the 12-state [q, v]
-UNKNOWNS = np.array([6, 7, 2, 3, 4, 5, 8, 9, 10, 11])
+UNKNOWNS = np.array([DXA, DZA, TH1, TH12, TH23, THR, DTH1, DTH12, DTH23, DTHR])
 #: typical magnitudes of the unknowns (m/s, rad, rad/s) for scaling Newton
 SCALE = np.array([1.0, 1.0, 0.3, 0.3, 0.3, 0.3, 3.0, 3.0, 3.0, 3.0])
-E_ZA = np.eye(12)[1]
-E_XA = np.eye(12)[0]
+E_ZA = np.eye(NX)[ZA]
+E_XA = np.eye(NX)[XA]
 
 
 def state_of(u: np.ndarray) -> np.ndarray:
