@@ -18,7 +18,7 @@ from scipy.optimize import brentq
 
 from ..errors import InputError
 from ..params import Params, load_params
-from .coords import C_PIN, GAMMA_Q, NQ, T_INV, T_PIN, from_pin, to_pin  # noqa: F401 (re-export)
+from .coords import C_PIN, GAMMA_Q, T_INV, T_PIN, from_pin, to_pin  # noqa: F401 (re-export)
 from .energy import Energy
 from .momentum import TiptoeMomentum
 from .springs import JointSprings
@@ -93,9 +93,9 @@ class Leg:
         return self.springs.energy(q)
 
     def potential_energy(self, q: np.ndarray) -> float:
-        """U: gravity, plus the springs unless the reading leaves them out [J]."""
-        u = self.gravity_energy(q)
-        return u + self.spring_energy(q) if self.springs_in_energy else u
+        """U: gravity, plus the springs unless the reading leaves them out [J] (E at rest,
+        from the one energy of body/energy.py)."""
+        return self.energy_model.value(np.concatenate([q, np.zeros(6)]))
 
     def kinetic_energy(self, q: np.ndarray, v: np.ndarray) -> float:
         """T = 1/2 v^T H v, the wheel's spin included [J]."""
