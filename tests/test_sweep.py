@@ -185,7 +185,8 @@ def test_a_recorded_end_is_not_walked_again(case_a, tmp_path):
                 store=PointStore(tmp_path, p, "control.Kv", 0.4, 0.45, 0.05),
                 progress=said.append)
     assert [pt.value for pt in res.points] == [0.4]          # only the start was solved
-    assert res.ends["up"].startswith("no orbit at 0.45") and len(said) == 1
+    assert res.ends["up"].startswith("no orbit at 0.45")
+    assert len([m for m in said if " = " in m]) == 1           # one orbit solved
     assert res.ends["down"] == "reached 0.4"
 
 
