@@ -24,19 +24,12 @@ import numpy as np
 from ..analysis import (ArclengthResult, ArclengthStatus, PointInfo, SimulationFailed,
                         newton_solve, pseudo_arclength)
 from ..hybrid.simulate import Hop, hops_of_run
-from ..params import Params, replace_path
+from ..params import Params, get_path, replace_path
 from .orbit import SCALE, OrbitProblem, OrbitResult, find_orbit, state_of, unknowns_of
 
 __all__ = ["OrbitBranch", "OrbitData", "ContinuedOrbit", "continue_orbit", "get_path",
            "interpolate_params", "nearest_cached", "cached_by_distance",
            "continue_from_nearest"]
-
-
-def get_path(p: Params, path: str) -> float:
-    obj = p
-    for part in path.split("."):
-        obj = getattr(obj, part)
-    return float(obj)
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,7 @@ from ..analysis import (ArclengthPoint, ArclengthStatus, Bifurcation, Bifurcatio
                         BranchPoint, BranchSolver, PointKind, locate_bifurcations,
                         pseudo_arclength)
 from ..errors import InputError
-from ..params import Params, params_to_dict, replace_path
+from ..params import Params, get_path, params_to_dict, replace_path
 from .cache import params_digest
 from .continuation import OrbitBranch, get_path
 from .orbit import SCALE, orbit_indicators, unknowns_of
