@@ -94,7 +94,7 @@ def stability_map(params: Params, x_path: str, x_grid: tuple[float, float, float
         spine = _sweep_in(runner, params, x_path, *x_grid, guess,
                           None if root is None else root / "spine", "spine", poller)
         specs = []
-        for k, pt in enumerate(spine.points):
+        for k, pt in enumerate(spine.grid_points):
             p = replace_path(params, x_path, pt.value)
             specs.append(SweepSpec(f"col_{k:03d}", p, y_path, *map(float, y_grid),
                                    tuple(pt.touchdown_state),
@@ -108,7 +108,7 @@ def stability_map(params: Params, x_path: str, x_grid: tuple[float, float, float
                 f"{len(res.points)} orbits, stable {y_path} in {stable_ranges(res.points)}")
 
         cols = sweeps_as_tasks(runner, specs, poller, on_sweep=finished)
-        columns = tuple(MapColumn(pt.value, c) for pt, c in zip(spine.points, cols))
+        columns = tuple(MapColumn(pt.value, c) for pt, c in zip(spine.grid_points, cols))
     res = StabilityMap(x_path, y_path, spine, columns)
     if out is not None:
         f = Path(out) / "map.json"
@@ -127,12 +127,13 @@ def render(m: StabilityMap) -> str:
     """The map as text: one row per y value (top = largest), one column per x value.
     ``+`` stable forward (v > 0), ``-`` stable backward, ``o`` stable with |v| < 0.05 m/s,
     ``#`` stable and feasible (z_B > 0), ``x`` unstable, blank: no orbit found."""
-    ys = sorted({round(pt.value, 9) for c in m.columns for pt in c.sweep.points}, reverse=True)
+    ys = sorted({round(pt.value, 9) for c in m.columns for pt in c.sweep.grid_points},
+                reverse=True)
     lines = [f"{m.y_path:>10s} | " + " ".join(f"{c.x:>5g}" for c in m.columns)]
     for y in ys:
         cells = []
         for c in m.columns:
-            hit = [pt for pt in c.sweep.points if abs(pt.value - y) < 1e-9]
+            hit = [pt for pt in c.sweep.grid_points if abs(pt.value - y) < 1e-9]
             if not hit:
                 cells.append(" ")
                 continue

@@ -3,8 +3,10 @@ and ``view --orbit``.
 
 Order: Newton from the cached touchdown state converged at exactly these parameters, else
 from the cached state of the named (or nearest) case; when that fails or there is no cache
-entry (or the user asked to ignore it), :func:`~hopleg_pin.studies.homotopy.first_orbit`
-(simulate to the attractor, then the P_Pi homotopy).
+entry (or the user asked to ignore it), :func:`~hopleg_pin.studies.homotopy.first_orbit`:
+the nearest cached orbit continued along the straight line in parameter space to ``p``
+(:func:`~hopleg_pin.studies.continuation.continue_from_nearest`; not with ``from_scratch``),
+else simulate to the attractor, else the P_Pi homotopy.
 """
 
 from __future__ import annotations
@@ -71,7 +73,7 @@ def start_orbit(p: Params, case: str | None = None, *, from_scratch: bool = Fals
             res = find_orbit(p, guess, check_fd=check_fd, analyse=analyse)
             if res.converged:
                 return StartResult(StartStatus.CONVERGED, res, route)
-            say(f"orbit: Newton from the {route}: {res.status}; looking for the first orbit")
+            say(f"orbit: Newton from the {route}: {res.status.value}; looking for the first orbit")
         else:
             say("orbit: no cached guess for these parameters")
     if not search:
@@ -80,15 +82,16 @@ def start_orbit(p: Params, case: str | None = None, *, from_scratch: bool = Fals
     from .homotopy import default_checkpoint, first_orbit
     ck = checkpoint if checkpoint is not None else default_checkpoint(p)
     say("orbit: looking for the first orbit (simulation, then homotopy)")
-    h = first_orbit(p, progress=say, checkpoint=ck)
-    ok = h.status == "converged" and h.orbit is not None and h.orbit.converged
+    h = first_orbit(p, progress=say, checkpoint=ck, from_nearest=not from_scratch)
+    ok = h.converged and h.orbit is not None and h.orbit.converged
     if not ok:
         last = h.orbit if (h.orbit is not None and h.orbit.converged) else None
         return StartResult(StartStatus.FAILED, None, "first_orbit",
-                           f"{h.status}: {h.message} (the checkpoint {ck} keeps the last "
-                           f"converged step)", last, detail=str(h.status))
+                           f"{h.describe()}: {h.message} (the checkpoint {ck} keeps the last "
+                           f"converged step)", last, detail=h.describe())
     res = h.orbit
     if (check_fd and res.fd_multipliers is None) or (analyse and res.floquet is None):
         res = find_orbit(p, res.touchdown_state, check_fd=check_fd, analyse=analyse)
-    return StartResult(StartStatus.CONVERGED, res, "first_orbit")
+    return StartResult(StartStatus.CONVERGED, res, "continued from the nearest cached orbit"
+                       if h.route == "nearest" else "first_orbit")
 
