@@ -15,9 +15,11 @@ indicators, as a sweep point gets them), for the cost of a continuation point ag
 one-worker wall time over them (the spine, failed steps and bisections included).
 
 ``--profile`` runs the map once in this process and counts, by wrapping the methods of
-:class:`~hopleg_pin.studies.orbit.OrbitProblem` and the Newton solver from outside: orbit
-solves (Newton runs), Newton iterations, variational and plain periods, finite-difference
-Jacobians, failed solves and the time each kind took; printed as a Markdown table.
+:class:`~hopleg_pin.studies.orbit.OrbitProblem` and the Newton solver of ``find_orbit`` from
+outside: variational and plain periods, finite-difference Jacobians, Newton runs of
+``find_orbit`` (iterations, failures) and the time each kind took; and, next to them, the
+walker's own per-point counts (``SweepResult.profile()``: corrector iterations, periods,
+failed steps); printed as Markdown tables.
 """
 
 from __future__ import annotations
@@ -183,7 +185,11 @@ def profile(grid) -> dict:
     return dict(case="B", x_range=list(grid["x"]), y_range=list(grid["y"]), wall_s=round(t, 2),
                 points=points, spine_points=len(m.spine.points),
                 seconds_per_point=round(t / points, 3), cached_solve_s=round(solve_s, 3),
-                rows=rows, solves=c.solves)
+                rows=rows, solves=c.solves,
+                # the walker's own per-point counts (SweepResult.profile), where it keeps them
+                walker=[dict(sweep=name, **res.profile()) for name, res in
+                        [("spine", m.spine)] + [(f"x={col.x:g}", col.sweep) for col in m.columns]
+                        if hasattr(res, "profile")])
 
 
 def markdown(d: dict) -> str:
@@ -198,6 +204,16 @@ def markdown(d: dict) -> str:
         pps = "" if r["what"].startswith("Newton iteration") else r["per_point_s"]
         out.append(f"| {r['what']} | {r['count']} | {r['per_point']} | {sec} | {pps} | "
                    f"{'' if r['what'].startswith('Newton iteration') else each} |")
+    if d.get("walker"):
+        keys = [k for k in d["walker"][0] if k != "sweep"]
+        out += ["", "The walker's own counts per walked point (`SweepResult.profile()`):", "",
+                "| sweep | " + " | ".join(keys) + " |", "|---|" + "---:|" * len(keys)]
+        for w in d["walker"]:
+            out.append(f"| {w['sweep']} | " + " | ".join(
+                f"{w.get(k):.3g}" if isinstance(w.get(k), float) else str(w.get(k))
+                for k in keys) + " |")
+    if not d["solves"]:
+        return "\n".join(out)
     out += ["", "Every orbit solve (Newton run) in the order it ran:", "",
             "| E0 (J) | K_v (m) | converged | Newton iterations | variational periods | "
             "plain periods | time (s) |", "|---:|---:|---|---:|---:|---:|---:|"]
