@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .coords import DXA, DZA, DTHR, NX, T_PIN, XA, ZA, state_to_pin
+from .coords import DTHR, DXA, DZA, NX, T_INV, T_PIN, THR, XA, ZA, state_to_pin
 
 __all__ = ["TiptoeMomentum"]
 
@@ -45,12 +45,17 @@ class TiptoeMomentum:
         # J_r when Pi_A leaves out the wheel's spin (which contributes -J_r th_r' to L_y)
         self.spin_removed = 0.0 if wheel_spin else float(wheel_inertia)
         self._m_rel = self.m if self.relative else 0.0
-        self._W = np.zeros((6, 12))       # coefficients of the rows of S
+        # S = [dh_G/dq_pin; A_g; E] with E the pin-coordinate rows of the paper coordinates
+        # x_A, z_A (and their rates) and th_r' in which A's own position enters Pi_A:
+        # e0 T = e_xA, e1 T = e_zA, T^-1[5] T = e_thr
+        self._E = np.vstack((np.eye(6)[:2], T_INV[THR]))
+        self._W = np.zeros((6, 15))       # coefficients of the rows of S
         self._G = np.empty((3, NX))       # the gradients (a workspace, returned)
         self._G6 = self._G.reshape(6, 6)  # view: rows xG/q, xG/v, xG'/q, ... (paper coords)
         W, m, sg = self._W, self.m, self.sign    # the constant coefficients, set once
         W[0, 6] = W[2, 0] = W[3, 6] = 1.0 / m     # x_G: A_g[0]/m; x_G': dh/dq[0]/m, A_g[0]/m
         W[4, 4] = W[5, 10] = sg                   # Pi_A: L_G rows
+        W[5, 14] = sg * self.spin_removed         # Pi_A: the wheel spin left out
 
     @classmethod
     def of(cls, model, data, params, *, relative=None, wheel_spin=None) -> "TiptoeMomentum":
@@ -102,16 +107,13 @@ class TiptoeMomentum:
         W[4, 2] = W[5, 8] = -sg * rx
         W[4, 6] = -sg * pzr / m
         W[4, 8] = sg * pxr / m
-        G = self._G
-        np.dot(W.dot(np.concatenate((dh_dq, Ag))), T_PIN, out=self._G6)
-        mr = m if self.relative else 0.0
-        g = G[2]
-        g[XA] += sg * pzr
-        g[ZA] -= sg * pxr
-        g[DXA] -= sg * mr * rz
-        g[DZA] += sg * mr * rx
-        g[DTHR] += sg * self.spin_removed
-        return (cx, px / m, Pi), G
+        W[4, 12] = sg * pzr       # r = G - A: d/dx_A, d/dz_A
+        W[4, 13] = -sg * pxr
+        if self.relative:         # p - m v_A: d/dx_A', d/dz_A'
+            W[5, 12] = -sg * m * rz
+            W[5, 13] = sg * m * rx
+        np.dot(W.dot(np.concatenate((dh_dq, Ag, self._E))), T_PIN, out=self._G6)
+        return (cx, px / m, Pi), self._G
 
     def pi_a_gradient(self, x: np.ndarray) -> np.ndarray:
         """d Pi_A / dx (12,)."""

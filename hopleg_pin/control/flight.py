@@ -64,14 +64,20 @@ class FlightController:
         """Control torques in flight at x, Pinocchio joint order [N m]."""
         return np.array([0.0, 0.0, 0.0, *self.values(x, mode, qp, vp)])
 
-    def torques_jacobian(self, x: np.ndarray, mode=None, qp=None,
-                         vp=None) -> tuple[np.ndarray, np.ndarray]:
-        """(torques, d torques / dx (6 x 12)). The matrix is this controller's workspace
-        (valid until its next call; copy it to keep it)."""
-        xl = x.tolist()
+    def values_jacobian(self, x: np.ndarray, mode=None, qp=None, vp=None, xl=None):
+        """((M_B, M_C, M_D), d torques / dx (6 x 12)); the matrix is this controller's
+        workspace (valid until its next call; copy it to keep it)."""
+        if xl is None:
+            xl = x.tolist()
         sig, G = self.momentum.signals_jacobian(x, qp, vp, xl)
         J = self._J
         hip = J[HIP]
         np.dot(self._dMD_dsig, G, out=hip)
         hip += self._hip_const
-        return np.array([0.0, 0.0, 0.0, *self.values(x, mode, qp, vp, xl, sig)]), J
+        return self.values(x, mode, qp, vp, xl, sig), J
+
+    def torques_jacobian(self, x: np.ndarray, mode=None, qp=None,
+                         vp=None) -> tuple[np.ndarray, np.ndarray]:
+        """(torques, d torques / dx (6 x 12)); the matrix as in :meth:`values_jacobian`."""
+        law, J = self.values_jacobian(x, mode, qp, vp)
+        return np.array([0.0, 0.0, 0.0, *law]), J

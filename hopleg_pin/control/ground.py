@@ -86,14 +86,19 @@ class GroundController:
         """Control torques in the stance mode ``mode`` at x, Pinocchio joint order [N m]."""
         return np.array([0.0, 0.0, 0.0, *self.values(x, mode, qp, vp)])
 
-    def torques_jacobian(self, x: np.ndarray, mode, qp=None,
-                         vp=None) -> tuple[np.ndarray, np.ndarray]:
-        """(torques, d torques / dx (6 x 12)). The matrix is this controller's workspace
-        (valid until its next call; copy it to keep it)."""
+    def values_jacobian(self, x: np.ndarray, mode, qp=None, vp=None, xl=None):
+        """((M_B, M_C, M_D), d torques / dx (6 x 12)); the matrix is this controller's
+        workspace (valid until its next call; copy it to keep it)."""
         E, dE = self.energy.value_and_gradient(x, qp, vp)
         s12, s23 = self._mode_signs(mode)
         J = self._J
         PE = self.PE
         np.multiply(dE, -PE * s12, out=J[ANKLE])   # s = 0 (stuck or not acting): a zero row
         np.multiply(dE, -PE * s23, out=J[KNEE])
-        return np.array([0.0, 0.0, 0.0, *self.values(x, mode, qp, vp, E)]), J
+        return self.values(x, mode, qp, vp, E), J
+
+    def torques_jacobian(self, x: np.ndarray, mode, qp=None,
+                         vp=None) -> tuple[np.ndarray, np.ndarray]:
+        """(torques, d torques / dx (6 x 12)); the matrix as in :meth:`values_jacobian`."""
+        law, J = self.values_jacobian(x, mode, qp, vp)
+        return np.array([0.0, 0.0, 0.0, *law]), J

@@ -65,8 +65,9 @@ class LegJacobians:
     def flight_rhs_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(flight_rhs(x), d flight_rhs/dx)."""
         qp, vp = state_to_pin(x)
-        tau, dtau = self.flight.torques_jacobian(x, FLIGHT, qp, vp)
-        tau += self.springs.torques(x)
+        xl = x.tolist()
+        law, dtau = self.flight.values_jacobian(x, FLIGHT, qp, vp, xl)
+        tau = self.system._joint_torques(law, xl)
         np.add(dtau, self._dtau_springs, out=self._dtau)
         B = np.concatenate(pin.computeABADerivatives(self.model, self.data, qp, vp, tau),
                            axis=1)
@@ -84,8 +85,9 @@ class LegJacobians:
         filled): (contact set, a_pin, the six derivative matrices)."""
         cs = self.system.contact_set_of(key)
         qp, vp = state_to_pin(x)
-        tau, dtau = self.ground.torques_jacobian(x, key, qp, vp)
-        tau += self.springs.torques(x)
+        xl = x.tolist()
+        law, dtau = self.ground.values_jacobian(x, key, qp, vp, xl)
+        tau = self.system._joint_torques(law, xl)
         np.add(dtau, self._dtau_springs, out=self._dtau)
         acc = cs.accel(qp, vp, tau)
         return cs, acc, cs.derivatives()
