@@ -46,12 +46,14 @@ class Energy:
         return E
 
     def value(self, x: np.ndarray, qp: np.ndarray | None = None,
-              vp: np.ndarray | None = None) -> float:
-        """E at x [J] (qp, vp: x in Pinocchio coordinates, if the caller has them)."""
+              vp: np.ndarray | None = None, xl: list | None = None) -> float:
+        """E at x [J] (qp, vp: x in Pinocchio coordinates, xl: x.tolist(), if the caller
+        has them)."""
         if qp is None:
             qp, vp = state_to_pin(x)
         return self._total(pin.computeKineticEnergy(self.model, self.data, qp, vp),
-                           pin.computePotentialEnergy(self.model, self.data, qp), x)
+                           pin.computePotentialEnergy(self.model, self.data, qp),
+                           x if xl is None else xl)
 
     def value_and_gradient(self, x: np.ndarray, qp: np.ndarray | None = None,
                            vp: np.ndarray | None = None) -> tuple[float, np.ndarray]:

@@ -43,8 +43,8 @@ class JointSprings:
 
     def energy(self, x: np.ndarray) -> float:
         """1/2 k_B (th12 - alpha12)^2 + 1/2 k_C (th23 - alpha23)^2 [J]."""
-        e12, e23 = float(x[TH12]) - self.alpha12, float(x[TH23]) - self.alpha23
-        return 0.5 * (self.kB * e12 * e12 + self.kC * e23 * e23)
+        e12, e23 = x[TH12] - self.alpha12, x[TH23] - self.alpha23   # x: array or list
+        return float(0.5 * (self.kB * e12 * e12 + self.kC * e23 * e23))
 
     def add_energy_gradient(self, x: np.ndarray, g: np.ndarray) -> np.ndarray:
         """g += d energy / dx; returns g."""

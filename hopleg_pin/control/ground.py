@@ -71,12 +71,12 @@ class GroundController:
             s = self._signs[mode] = self.law_signs(mode[1], mode[2])
         return s
 
-    def values(self, x: np.ndarray, mode, qp=None, vp=None,
-               E: float | None = None) -> tuple[float, float, float]:
+    def values(self, x: np.ndarray, mode, qp=None, vp=None, E: float | None = None,
+               xl: list | None = None) -> tuple[float, float, float]:
         """(M_B, M_C, M_D) in the stance mode ``mode`` at x [N m] (``E``: the energy at x,
-        if the caller has it)."""
+        ``xl``: x.tolist(), if the caller has them)."""
         if E is None:
-            E = self.energy.value(x, qp, vp)
+            E = self.energy.value(x, qp, vp, xl)
         s12, s23 = self._mode_signs(mode)
         a = -self.PE * (E - self.E0)
         th, thd = self.wheel_angle(x, qp, vp)

@@ -265,7 +265,8 @@ class LegHybridSystem:
         cs = self.contact_set_of(key)
         s12, s23 = key[1], key[2]
         qp, vp = state_to_pin(x)
-        tau = self._joint_torques(self.ground_controller.values(x, key, qp, vp), x.tolist())
+        xl = x.tolist()
+        tau = self._joint_torques(self.ground_controller.values(x, key, qp, vp, None, xl), xl)
         a = cs.accel(qp, vp, tau)
         lam = cs.data.lambda_c.copy()
         stuck = [j for j, sj in ((TH12, s12), (TH23, s23)) if sj == 0]
