@@ -46,7 +46,7 @@ from ..errors import InputError
 from ..hybrid.engine import HybridRun
 from ..hybrid.leg_system import FLIGHT, LegHybridSystem, is_stance
 
-__all__ = ["Term", "Cost", "Constraint", "parse_cost", "parse_constraints", "control_torques",
+__all__ = ["Term", "Cost", "Constraint", "CostBound", "parse_cost", "parse_constraints", "control_torques",
            "positive_work", "cost_of_transport", "ALIASES", "TERM_DOCS"]
 
 #: names accepted for a value (left) and the value they mean (right)
@@ -196,8 +196,26 @@ class Constraint:
     def __call__(self, values: Mapping[str, float]) -> float:
         return self.sign * (_value(values, self.name) - self.bound)
 
-    def gradient(self, dvalues: Mapping[str, np.ndarray]) -> np.ndarray:
+    def gradient(self, values: Mapping[str, float],
+                 dvalues: Mapping[str, np.ndarray]) -> np.ndarray:
         return self.sign * np.asarray(dvalues[ALIASES.get(self.name, self.name)])
+
+
+@dataclass(frozen=True)
+class CostBound:
+    """A cost bounded above, cost <= eps (the epsilon constraint of a Pareto scan):
+    g = eps - cost."""
+
+    label: str
+    cost: Cost
+    eps: float
+
+    def __call__(self, values: Mapping[str, float]) -> float:
+        return self.eps - self.cost(values)
+
+    def gradient(self, values: Mapping[str, float],
+                 dvalues: Mapping[str, np.ndarray]) -> np.ndarray:
+        return -np.asarray(self.cost.gradient(values, dvalues))
 
 
 _BOUND = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_]*)\s*(>=|<=)\s*(\S+)\s*$")

@@ -1,0 +1,163 @@
+"""The tuner on toy problems with known answers (no leg), its CSV resume, the cost and
+constraint parsing, and the stable-width measure; one slow run on case A."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from hopleg_pin.errors import InputError
+from hopleg_pin.studies.costs import (Constraint, Cost, Term, cost_of_transport, parse_constraints,
+                                      parse_cost)
+from hopleg_pin.studies.tuning import (EvalStatus, Evaluation, EvaluationStore, Objective,
+                                       TuneStatus, minimise, non_dominated, pareto_scan,
+                                       stable_width)
+
+NAMES = ("f", "s", "spectral_radius")
+
+
+class Toy:
+    """f = (x - 2)^2 + (y - 1)^2, s = x + y, a 'radius' 0.5; no orbit where x > x_fail.
+    Minimum of f subject to s <= 2 on [0, 3]^2: (1.5, 0.5), f = 0.5."""
+
+    value_names = NAMES
+
+    def __init__(self, x_fail=math.inf):
+        self.x_fail = x_fail
+        self.calls = 0
+
+    def __call__(self, x, grad, history):
+        self.calls += 1
+        x, y = x
+        if x > self.x_fail:
+            return Evaluation(len(history), (x, y), EvalStatus.LOST, message="no orbit")
+        v = dict(f=(x - 2) ** 2 + (y - 1) ** 2, s=x + y, spectral_radius=0.5)
+        g = dict(f=(2 * (x - 2), 2 * (y - 1)), s=(1.0, 1.0), spectral_radius=(0.0, 0.0)) \
+            if grad else None
+        return Evaluation(len(history), (x, y), EvalStatus.OK, v, g,
+                          touchdown_state=tuple(np.zeros(12)))
+
+
+def toy_objective():
+    return Objective(Cost((Term("f", 1.0),)), (Constraint("s<=2", "s", 2.0, -1.0),))
+
+
+@pytest.mark.parametrize("method", ["slsqp", "cobyla", "nelder-mead"])
+def test_known_constrained_optimum(method):
+    ev = Toy()
+    res = minimise(ev, toy_objective(), [0.5, 0.5], [0, 0], [3, 3], method=method,
+                   budget=200)
+    assert res.best is not None
+    tol = 1e-4 if method == "slsqp" else 3e-2
+    assert np.allclose(res.best.x, (1.5, 0.5), atol=tol), res.best.x
+    assert res.best.values["s"] <= 2.0 + 1e-9          # never reports an infeasible best
+    assert res.evaluations == ev.calls                   # every call counted once
+    if method == "slsqp":
+        assert res.status is TuneStatus.CONVERGED
+
+
+def test_bounds_respected_and_failures_survived(tmp_path):
+    # the unconstrained optimum (2, 1) lies in the failing region x > 1.8 and outside the
+    # bound y <= 0.8: the best must be feasible, inside the bounds, with x <= 1.8
+    ev = Toy(x_fail=1.8)
+    obj = Objective(Cost((Term("f", 1.0),)), ())
+    store = EvaluationStore(tmp_path, dict(evaluator="toy"), ("a", "b"), NAMES)
+    hist = store.open()
+    res = minimise(ev, obj, [0.2, 0.2], [0, 0], [3, 0.8], method="slsqp", budget=40,
+                   history=hist, store=store, paths=("a", "b"))
+    assert res.best is not None and res.best.ok
+    for e in res.trace:
+        assert 0 <= e.x[0] <= 3 and 0 <= e.x[1] <= 0.8
+    assert res.best.x[0] <= 1.8 and res.best.x[1] <= 0.8 + 1e-12
+    assert any(e.status is EvalStatus.LOST for e in res.trace)   # it did hit the wall
+    assert res.best.values["f"] < 0.2   # near (1.8, 0.8): f = 0.08
+    # every evaluation is in the CSV; the same run again is served from it
+    ev2 = Toy(x_fail=1.8)
+    hist2 = EvaluationStore(tmp_path, dict(evaluator="toy"), ("a", "b"), NAMES).open()
+    assert len(hist2) == res.evaluations
+    res2 = minimise(ev2, obj, [0.2, 0.2], [0, 0], [3, 0.8], method="slsqp", budget=40,
+                    history=hist2, store=store, paths=("a", "b"))
+    assert ev2.calls == 0 and res2.new_evaluations == 0
+    assert res2.best.x == res.best.x
+    # another problem in the same directory is refused
+    with pytest.raises(InputError, match="another problem"):
+        EvaluationStore(tmp_path, dict(evaluator="other"), ("a", "b"), NAMES).open()
+
+
+def test_budget_and_constraint_respected():
+    ev = Toy()
+    res = minimise(ev, toy_objective(), [0.5, 0.5], [0, 0], [3, 3], method="cobyla",
+                   budget=5)
+    assert res.status is TuneStatus.BUDGET_EXHAUSTED and ev.calls == 5
+    assert res.best is None or res.best.values["s"] <= 2.0
+
+
+def test_baseline_failure_is_a_status():
+    res = minimise(Toy(x_fail=0.0), toy_objective(), [0.5, 0.5], [0, 0], [3, 3])
+    assert res.status is TuneStatus.BASELINE_FAILED and res.best is None
+
+
+def test_pareto_of_a_toy():
+    # minimise f1 = x^2 and f2 = (x - 1)^2 over x in [-1, 2]: the front is x in [0, 1]
+    class T:
+        value_names = ("f1", "f2", "spectral_radius")
+
+        def __call__(self, x, grad, history):
+            x = x[0]
+            return Evaluation(len(history), (x,), EvalStatus.OK,
+                              dict(f1=x * x, f2=(x - 1) ** 2, spectral_radius=0.1),
+                              dict(f1=(2 * x,), f2=(2 * (x - 1),), spectral_radius=(0.0,)))
+
+    c1, c2 = Cost((Term("f1", 1.0),)), Cost((Term("f2", 1.0),))
+    res = pareto_scan(T(), (c1, c2), (), [1.5], [-1], [2], n_eps=6, budget_per_run=30)
+    xs = sorted(e.x[0] for e in res.front)
+    assert len(xs) >= 8
+    assert xs[0] > -1e-6 and xs[-1] < 1 + 1e-6
+    assert non_dominated([(0, 1), (1, 0), (1, 1), (0.5, 0.5)]) == [0, 3, 1]
+
+
+def test_cost_and_constraint_parsing():
+    known = ("mean_velocity", "cmske_ratio", "spectral_radius", "apex_height",
+             "min_ankle_height", "friction_needed")
+    c = parse_cost("speed=-1,cmske_ratio=10", known)
+    v = dict(mean_velocity=1.5, cmske_ratio=0.02, apex_height=0.7)
+    assert c(v) == pytest.approx(-1.5 + 0.2)
+    assert parse_cost("speed", known)(v) == -1.5          # maximised by default
+    assert parse_cost("apex_height@0.6", known)(v) == pytest.approx(0.01)
+    g = c.gradient(v, dict(mean_velocity=np.array([1.0, 2.0]),
+                           cmske_ratio=np.array([0.1, 0.0])))
+    assert np.allclose(g, [-1 + 1.0, -2.0])
+    with pytest.raises(InputError, match="unknown term"):
+        parse_cost("speeed", known)
+    with pytest.raises(InputError, match="target"):
+        parse_cost("apex_height", known)
+    cons = parse_constraints(["stable", "feasible", "speed>=1.0", "friction_needed<=0.6"],
+                             known)
+    vals = dict(spectral_radius=0.96, min_ankle_height=0.01, mean_velocity=1.2,
+                friction_needed=0.7)
+    g = [k(vals) for k in cons]
+    assert g == pytest.approx([0.95 - 0.96, 0.01, 0.2, 0.6 - 0.7])
+    # an unstable orbit is infeasible even without the stable constraint
+    (only,) = parse_constraints([], known)
+    assert only(dict(spectral_radius=1.01)) < 0
+    with pytest.raises(InputError, match="cannot read"):
+        parse_constraints(["speed>1"], known)
+    assert cost_of_transport(100.0, 10.0, 10.0, 2.0, 0.5) == pytest.approx(1.0)
+    assert cost_of_transport(100.0, 10.0, 10.0, 0.0, 0.5) == math.inf
+
+
+def _pt(k, r, v):
+    return SimpleNamespace(value=k, spectral_radius=r, indicators=dict(mean_velocity=v))
+
+
+def test_stable_width_interpolates_both_limits():
+    # radius crosses 1 at 0.75 (0.9 -> 1.1 over [0.7, 0.8]); v crosses 0 at 0.05
+    pts = [_pt(0.0, 0.8, -0.1), _pt(0.1, 0.8, 0.1), _pt(0.7, 0.9, 1.0), _pt(0.8, 1.1, 1.2),
+           _pt(1.0, 1.2, 1.5), _pt(1.1, 0.9, 1.6), _pt(1.2, 0.9, 1.7)]
+    w, pieces = stable_width(pts)
+    assert pieces[0] == pytest.approx((0.05, 0.75))
+    assert pieces[1] == pytest.approx((1.0 + 0.1 * 2 / 3, 1.2))
+    assert w == pytest.approx(0.7 + 0.2 - 0.1 * 2 / 3)
