@@ -24,6 +24,9 @@ def add_parser(sub) -> None:
                     help="homotopy checkpoint (default: ~/.cache/hopleg/homotopy-<digest>.json); "
                          "an interrupted homotopy resumes from it")
     sp.add_argument("--out", metavar="DIR", help="write orbit.json and the orbit trajectory")
+    sp.add_argument("--sensitivity", metavar="P1,P2",
+                    help="derivatives of the orbit's indicators with respect to these "
+                         "parameter paths, e.g. control.Kv,control.P_Pi (docs/tuning.md)")
     sp.set_defaults(func=run)
 
 
@@ -57,6 +60,7 @@ def run(args) -> int:
 
     p = params_from_args(args)
     out = out_dir(args.out)
+    sens_paths = _sensitivity_paths(p, args.sensitivity)
     start = start_orbit(p, args.case, from_scratch=args.from_scratch, check_fd=args.check_fd,
                         checkpoint=Path(args.checkpoint) if args.checkpoint else None,
                         progress=say)
@@ -74,6 +78,8 @@ def run(args) -> int:
         return 1
     res = start.orbit
     summary = orbit_summary(res, p)
+    if sens_paths:
+        summary["sensitivities"] = _sensitivities(p, res, sens_paths)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         write_atomic(out / "orbit.json", json.dumps(jsonable(summary), indent=2))
@@ -85,6 +91,25 @@ def run(args) -> int:
     else:
         _print_human(summary)
     return 0 if res.converged else 1
+
+
+def _sensitivity_paths(p, text):
+    if not text:
+        return []
+    from ..studies.sensitivity import check_path
+    paths = [s.strip() for s in text.split(",") if s.strip()]
+    for path in paths:
+        check_path(p, path, "--sensitivity")
+    return paths
+
+
+def _sensitivities(p, res, paths) -> dict:
+    """{path: {value name: d value / d p}} at the converged orbit (studies/sensitivity.py)."""
+    from ..studies.orbit import OrbitProblem, unknowns_of
+    from ..studies.sensitivity import orbit_sensitivities
+    say(f"orbit: sensitivities to {', '.join(paths)}")
+    s = orbit_sensitivities(OrbitProblem(p), unknowns_of(res.touchdown_state), paths)
+    return {path: dict(s.derivatives[path], step=s.steps[path]) for path in paths}
 
 
 def _print_human(s: dict) -> None:
@@ -115,3 +140,8 @@ def _print_human(s: dict) -> None:
     if "fd_multiplier_max_abs_diff" in s:
         print(f"finite-difference check: max |mu_var - mu_fd| = "
               f"{s['fd_multiplier_max_abs_diff']:.2e}")
+    for path, d in s.get("sensitivities", {}).items():
+        print(f"d/d {path} (step {d['step']:.3g}): " + ", ".join(
+            f"{k} {d[k]:+.4g}" for k in ("mean_velocity", "cmske_ratio", "spectral_radius",
+                                         "apex_height", "min_ankle_height",
+                                         "cost_of_transport") if k in d))

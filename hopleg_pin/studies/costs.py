@@ -14,6 +14,7 @@ spectral_radius max |mu| of the nontrivial multipliers      1        +1
 cost_of_transport W+ / (m g |v| t_per)                      1        +1
 apex_height@Z  (z_A,max - Z)^2, tracking the apex target Z  m^2      +1
 friction_needed mu needed at touchdown (15)                 1        +1
+stable_kv_width measure of {K_v: radius < 1, v > 0}, a sweep  m        -1 (maximised)
 any value      the value itself (e.g. period)               its unit +1
 ============== ============================================ ======== ========================
 
@@ -61,6 +62,7 @@ TERM_DOCS = {
     "cost_of_transport": ("W+ / (m g |v| t_per)", "1", 1.0),
     "apex_height": ("(z_A,max - target)^2 (apex_height@TARGET)", "m^2", 1.0),
     "friction_needed": ("friction coefficient needed at touchdown (15)", "1", 1.0),
+    "stable_kv_width": ("measure of the stable K_v with v > 0 (a K_v sweep)", "m", -1.0),
 }
 
 
