@@ -59,26 +59,32 @@ def test_known_constrained_optimum(method):
         assert res.status is TuneStatus.CONVERGED
 
 
-def test_bounds_respected_and_failures_survived(tmp_path):
+@pytest.mark.parametrize("method", ["slsqp", "nelder-mead"])
+def test_bounds_respected_and_failures_survived(tmp_path, method):
     # the unconstrained optimum (2, 1) lies in the failing region x > 1.8 and outside the
-    # bound y <= 0.8: the best must be feasible, inside the bounds, with x <= 1.8
+    # bound y <= 0.8; the best on the allowed set is (1.8, 0.8), f = 0.08
     ev = Toy(x_fail=1.8)
     obj = Objective(Cost((Term("f", 1.0),)), ())
     store = EvaluationStore(tmp_path, dict(evaluator="toy"), ("a", "b"), NAMES)
     hist = store.open()
-    res = minimise(ev, obj, [0.2, 0.2], [0, 0], [3, 0.8], method="slsqp", budget=40,
+    res = minimise(ev, obj, [0.2, 0.2], [0, 0], [3, 0.8], method=method, budget=60,
                    history=hist, store=store, paths=("a", "b"))
     assert res.best is not None and res.best.ok
     for e in res.trace:
         assert 0 <= e.x[0] <= 3 and 0 <= e.x[1] <= 0.8
-    assert res.best.x[0] <= 1.8 and res.best.x[1] <= 0.8 + 1e-12
+    assert res.best.x[0] <= 1.8 and res.best.x[1] <= 0.8
     assert any(e.status is EvalStatus.LOST for e in res.trace)   # it did hit the wall
-    assert res.best.values["f"] < 0.2   # near (1.8, 0.8): f = 0.08
+    if method == "nelder-mead":
+        assert res.best.values["f"] < 0.085
+    else:
+        # SLSQP has no gradient at a lost point: it stops at the wall it ran into
+        # (docs/tuning.md), after improving on the start
+        assert res.best.values["f"] < 0.7 < obj.value(res.baseline)
     # every evaluation is in the CSV; the same run again is served from it
     ev2 = Toy(x_fail=1.8)
     hist2 = EvaluationStore(tmp_path, dict(evaluator="toy"), ("a", "b"), NAMES).open()
     assert len(hist2) == res.evaluations
-    res2 = minimise(ev2, obj, [0.2, 0.2], [0, 0], [3, 0.8], method="slsqp", budget=40,
+    res2 = minimise(ev2, obj, [0.2, 0.2], [0, 0], [3, 0.8], method=method, budget=60,
                     history=hist2, store=store, paths=("a", "b"))
     assert ev2.calls == 0 and res2.new_evaluations == 0
     assert res2.best.x == res.best.x

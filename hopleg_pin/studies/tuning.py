@@ -50,6 +50,8 @@ __all__ = ["EvalStatus", "TuneStatus", "Evaluation", "Objective", "EvaluationSto
 METHODS = ("slsqp", "cobyla", "nelder-mead")
 #: a constraint g >= -FEAS_TOL counts as met (SLSQP ends on active constraints to ~1e-10)
 FEAS_TOL = 1e-8
+#: the largest first SLSQP step, as a fraction of the bounds box
+FIRST_STEP = 0.1
 
 
 class EvalStatus(str, Enum):
@@ -243,7 +245,7 @@ class OrbitEvaluator:
     value_names = VALUE_NAMES
 
     def __init__(self, params: Params, paths: Sequence[str], start_state: np.ndarray,
-                 width: np.ndarray, *, max_iter: int = 12, rel_step: float = 5e-3,
+                 width: np.ndarray, *, max_iter: int = 8, rel_step: float = 5e-3,
                  progress: Callable[[str], None] | None = None):
         self.params = params
         self.paths = tuple(paths)
@@ -257,31 +259,48 @@ class OrbitEvaluator:
         return dict(evaluator=self.kind, params_digest=params_digest(self.params),
                     paths=list(self.paths))
 
-    def _guesses(self, x, history):
-        out = []
-        for e in _nearest(history, x, self.width)[:2]:
-            g = unknowns_of(np.array(e.touchdown_state))
-            if e.du_dx is not None:
-                g = g + np.array(e.du_dx) @ (x - np.array(e.x))   # along the family
-            out.append(g)
-        out.append(unknowns_of(self.start_state))
-        return out
+    def _newton(self, prob, guess):
+        try:
+            sol = newton_solve(prob.residual, guess, jacobian=prob.jacobian, scale=SCALE,
+                               tol=1e-9, max_iter=self.max_iter)
+        except (ArithmeticError, RuntimeError, np.linalg.LinAlgError) as e:
+            return None, f"{type(e).__name__}: {e}"
+        if sol.status == ShootingStatus.CONVERGED:
+            return sol, ""
+        return None, f"Newton: {sol.status.value}"
+
+    @staticmethod
+    def _predict(e: Evaluation, x) -> np.ndarray:
+        g = unknowns_of(np.array(e.touchdown_state))
+        if e.du_dx is not None:
+            g = g + np.array(e.du_dx) @ (np.asarray(x) - np.array(e.x))   # along the family
+        return g
+
+    def _solve(self, x, history):
+        """Newton from the nearest evaluated orbit; failing that, via the midpoint (one
+        continuation step of half the distance); failing that, from the start orbit."""
+        prob = OrbitProblem(_params_at(self.params, self.paths, x))
+        near = _nearest(history, x, self.width)[:1]
+        last = "no guess"
+        if near:
+            e = near[0]
+            sol, last = self._newton(prob, self._predict(e, x))
+            if sol is not None:
+                return prob, sol, ""
+            xm = (np.array(e.x) + x) / 2
+            pm = OrbitProblem(_params_at(self.params, self.paths, xm))
+            mid, _ = self._newton(pm, self._predict(e, xm))
+            if mid is not None:
+                u_e = unknowns_of(np.array(e.touchdown_state))
+                sol, last = self._newton(prob, 2 * mid.u - u_e)   # secant through the mid
+                if sol is not None:
+                    return prob, sol, ""
+        sol, msg = self._newton(prob, unknowns_of(self.start_state))
+        return prob, sol, (last if near else msg)
 
     def __call__(self, x, grad: bool, history: Sequence[Evaluation]) -> Evaluation:
         x = np.asarray(x, dtype=float)
-        p = _params_at(self.params, self.paths, x)
-        prob = OrbitProblem(p)
-        sol, last = None, "no guess"
-        for g in self._guesses(x, history):
-            try:
-                sol = newton_solve(prob.residual, g, jacobian=prob.jacobian, scale=SCALE,
-                                   tol=1e-9, max_iter=self.max_iter)
-            except (ArithmeticError, RuntimeError, np.linalg.LinAlgError) as e:
-                sol, last = None, f"{type(e).__name__}: {e}"
-                continue
-            if sol.status == ShootingStatus.CONVERGED:
-                break
-            last, sol = f"Newton: {sol.status.value}", None
+        prob, sol, last = self._solve(x, history)
         ix = len(history)
         if sol is None:
             return Evaluation(ix, tuple(x), EvalStatus.LOST, message=last)
@@ -500,6 +519,12 @@ def minimise(evaluate, objective: Objective, x0, lo, hi, *, method: str = "slsqp
         return result(TuneStatus.BASELINE_FAILED, f"no orbit at the start: {base.message}")
     c0 = objective.value(base)
     d.fscale = abs(c0) if math.isfinite(c0) and abs(c0) > 1e-12 else 1.0
+    if grad:
+        # SLSQP's first step is the scaled gradient itself (unit Hessian): scale the cost so
+        # that this step is at most FIRST_STEP of the box, not a jump to a corner where
+        # Newton has no orbit to start from
+        gnorm = float(np.linalg.norm(objective.cost_gradient(base, n) * width))
+        d.fscale = max(d.fscale, gnorm / FIRST_STEP)
     try:
         if method == "slsqp":
             cons = [dict(type="ineq",
@@ -516,13 +541,13 @@ def minimise(evaluate, objective: Objective, x0, lo, hi, *, method: str = "slsqp
                     for i in range(len(objective.constraints))]
             res = minimize(lambda z: d.f(d.at(z, False)), z0, method="COBYLA",
                            bounds=[(0.0, 1.0)] * n, constraints=cons,
-                           options=dict(maxiter=budget, rhobeg=0.15, tol=1e-4))
+                           options=dict(maxiter=10 * budget, rhobeg=0.15, tol=1e-4))
         else:
             simplex = [z0] + [np.clip(z0 + (0.15 if z0[i] <= 0.85 else -0.15) * np.eye(n)[i],
                                       0, 1) for i in range(n)]
             res = minimize(lambda z: d.f(d.at(z, False), barrier=True), z0,
                            method="Nelder-Mead", bounds=[(0.0, 1.0)] * n,
-                           options=dict(maxfev=budget, initial_simplex=np.array(simplex),
+                           options=dict(maxfev=10 * budget, initial_simplex=np.array(simplex),
                                         xatol=1e-3, fatol=1e-4))
     except _Budget:
         return result(TuneStatus.BUDGET_EXHAUSTED, f"budget of {budget} evaluations used")
