@@ -3,6 +3,8 @@ constraint parsing, and the stable-width measure; one slow run on case A."""
 
 from __future__ import annotations
 
+import csv
+import json
 import math
 from types import SimpleNamespace
 
@@ -167,3 +169,61 @@ def test_stable_width_interpolates_both_limits():
     assert pieces[0] == pytest.approx((0.05, 0.75))
     assert pieces[1] == pytest.approx((1.0 + 0.1 * 2 / 3, 1.2))
     assert w == pytest.approx(0.7 + 0.2 - 0.1 * 2 / 3)
+
+
+# --------------------------------------------------------------------------- the command
+def hopleg(*args):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, "-m", "hopleg_pin.cli", *args], capture_output=True,
+                          text=True, timeout=900)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--cost", "cmske_ratio", "--vary", "control.PPi"], "did you mean 'control.P_Pi'"),
+    (["--cost", "speeed", "--vary", "control.Kv"], "unknown term 'speeed'"),
+    (["--cost", "speed", "--vary", "control.Kv", "--bounds", "control.P=500:1500"],
+     "not varied"),
+    (["--cost", "speed", "--vary", "control.P", "--bounds", "control.P=1000:1500"],
+     "start value 950 is outside"),
+    (["--cost", "speed", "--vary", "control.Kv", "--constraint", "speed>1"], "cannot read"),
+    (["--cost", "stable_kv_width", "--vary", "control.D", "--method", "slsqp"],
+     "no gradient"),
+])
+def test_tune_input_errors_are_one_line(args, message):
+    r = hopleg("tune", "--case", "A", *args)
+    assert r.returncode == 2
+    assert message in r.stderr and "Traceback" not in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_orbit_sensitivity_name_error():
+    r = hopleg("orbit", "--case", "A", "--sensitivity", "control.Kv,control.PPi")
+    assert r.returncode == 2 and "did you mean 'control.P_Pi'" in r.stderr
+
+
+@pytest.mark.slow
+def test_tune_command_json_and_resume(tmp_path):
+    """Three COBYLA evaluations on case A: the JSON interface, every evaluation in the CSV,
+    and the same command again served from it (no new evaluation)."""
+    args = ["tune", "--case", "A", "--cost", "cmske_ratio", "--vary", "control.Kv",
+            "--constraint", "stable", "--method", "cobyla", "--budget", "3", "--json",
+            "--out", str(tmp_path)]
+    r = hopleg(*args)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["evaluations"] == 3 and d["new_evaluations"] == 3
+    assert d["status"] == "budget_exhausted"
+    for key in ("baseline", "best"):
+        e = d[key]
+        for k in ("cost", "stable", "spectral_radius", "parameters", "mean_velocity",
+                  "cmske_ratio", "min_ankle_height"):
+            assert k in e, (key, k)
+    assert d["baseline"]["spectral_radius"] == pytest.approx(0.7470, abs=1e-4)
+    assert d["baseline"]["parameters"] == {"control.Kv": 0.4}
+    assert d["best"]["cost"] <= d["baseline"]["cost"]
+    rows = list(csv.DictReader((tmp_path / "evaluations.csv").open()))
+    assert len(rows) == 3 and all(r_["status"] == "ok" for r_ in rows)
+    r2 = hopleg(*args)
+    d2 = json.loads(r2.stdout)
+    assert d2["new_evaluations"] == 0 and d2["best"] == d["best"]

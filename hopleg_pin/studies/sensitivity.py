@@ -135,8 +135,13 @@ class Sensitivities:
 
 
 def orbit_sensitivities(prob: OrbitProblem, u: np.ndarray, paths, *, rel_step: float = 5e-3,
-                        values: Mapping[str, float] | None = None) -> Sensitivities:
-    """Sensitivities of the orbit u (converged for ``prob.params``) to each path."""
+                        values: Mapping[str, float] | None = None,
+                        central: bool = True) -> Sensitivities:
+    """Sensitivities of the orbit u (converged for ``prob.params``) to each path.
+
+    ``central=False`` takes forward differences from the orbit itself (its residual is zero
+    and its values are ``values``): half the periods (one plain and one variational per
+    path) for an O(h) error, ~``rel_step`` relative; the tuner's gradients use it."""
     u = np.asarray(u, dtype=float)
     params = prob.params
     if values is None:
@@ -148,16 +153,20 @@ def orbit_sensitivities(prob: OrbitProblem, u: np.ndarray, paths, *, rel_step: f
         p0 = check_path(params, path, "--sensitivity")
         h = rel_step * abs(p0) if p0 != 0 else rel_step
         plus = OrbitProblem(replace_path(params, path, p0 + h))
-        minus = OrbitProblem(replace_path(params, path, p0 - h))
-        Rp = (plus.plain_residual(u) - minus.plain_residual(u)) / (2 * h)
+        if central:
+            minus = OrbitProblem(replace_path(params, path, p0 - h))
+            Rp = (plus.plain_residual(u) - minus.plain_residual(u)) / (2 * h)
+        else:
+            Rp = (plus.plain_residual(u) - prob.residual(u)) / h
         du = -np.linalg.solve(Ru, Rp)
         vp = values_at(plus, u + h * du)
-        vm = values_at(minus, u - h * du)
+        vm = values_at(minus, u - h * du) if central else values
+        span = 2 * h if central else h
         d = {}
         for k in values:
             if k in NOT_DIFFERENTIABLE or k not in vp or k not in vm:
                 continue
             a, b = vp[k], vm[k]
-            d[k] = (a - b) / (2 * h) if math.isfinite(a) and math.isfinite(b) else math.nan
+            d[k] = (a - b) / span if math.isfinite(a) and math.isfinite(b) else math.nan
         steps[path], dus[path], ders[path] = h, du, d
     return Sensitivities(tuple(paths), steps, dus, dict(values), ders)

@@ -310,7 +310,7 @@ class OrbitEvaluator:
             grads = du = None
             if grad:
                 s = orbit_sensitivities(prob, sol.u, self.paths, rel_step=self.rel_step,
-                                        values=values)
+                                        values=values, central=False)
                 grads = {k: tuple(s.derivatives[pth].get(k, math.nan) for pth in self.paths)
                          for k in values}
                 du = tuple(map(tuple, np.column_stack([s.du_dp[pth] for pth in self.paths])))
