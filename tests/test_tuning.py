@@ -190,16 +190,20 @@ def hopleg(*args):
     (["--cost", "stable_kv_width", "--vary", "control.D", "--method", "slsqp"],
      "no gradient"),
 ])
-def test_tune_input_errors_are_one_line(args, message):
-    r = hopleg("tune", "--case", "A", *args)
-    assert r.returncode == 2
-    assert message in r.stderr and "Traceback" not in r.stderr
-    assert len(r.stderr.strip().splitlines()) == 1
+def test_tune_input_errors_are_one_line(args, message, capsys):
+    # in-process (the errors come before any orbit is solved); the exit-status path of the
+    # installed command is the one tests/test_cli.py runs as a subprocess
+    from hopleg_pin.cli import main
+    assert main(["tune", "--case", "A", *args]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
 
 
-def test_orbit_sensitivity_name_error():
-    r = hopleg("orbit", "--case", "A", "--sensitivity", "control.Kv,control.PPi")
-    assert r.returncode == 2 and "did you mean 'control.P_Pi'" in r.stderr
+def test_orbit_sensitivity_name_error(capsys):
+    from hopleg_pin.cli import main
+    assert main(["orbit", "--case", "A", "--sensitivity", "control.Kv,control.PPi"]) == 2
+    assert "did you mean 'control.P_Pi'" in capsys.readouterr().err
 
 
 @pytest.mark.slow
