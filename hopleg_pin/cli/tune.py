@@ -59,6 +59,9 @@ def add_parser(sub) -> None:
                          "stable_kv_width)")
     sp.add_argument("--pareto-points", type=int, default=15, metavar="N",
                     help="epsilon values between the two ends of the front (default 15)")
+    sp.add_argument("--pareto-total", type=int, default=None, metavar="N",
+                    help="stop the Pareto scan once N evaluations are stored (the front is "
+                         "then made of those)")
     sp.add_argument("--kv-range", default="0:1.3:0.1", metavar="LO:HI:STEP",
                     help="K_v sweep of the stable_kv_width cost (default 0:1.3:0.1, m)")
     sp.add_argument("--out", metavar="DIR",
@@ -177,7 +180,8 @@ def run(args) -> int:
     try:
         if args.pareto:
             res = pareto_scan(ev, tuple(costs), constraints, x0, lo, hi,
-                              n_eps=args.pareto_points, budget_per_run=args.budget, **kw)
+                              n_eps=args.pareto_points, budget_per_run=args.budget,
+                              total_budget=args.pareto_total, **kw)
         else:
             res = minimise(ev, Objective(costs[0], constraints), x0, lo, hi,
                            budget=args.budget, **kw)

@@ -577,13 +577,15 @@ class ParetoResult:
 
 def pareto_scan(evaluate, costs: tuple[Cost, Cost], constraints: tuple[Constraint, ...],
                 x0, lo, hi, *, n_eps: int = 15, method: str = "slsqp",
-                budget_per_run: int = 8, history: list | None = None,
+                budget_per_run: int = 8, total_budget: int | None = None,
+                history: list | None = None,
                 store: EvaluationStore | None = None, paths: Sequence[str] = (),
                 progress: Callable[[str], None] | None = None) -> ParetoResult:
     """Epsilon-constraint scan: minimise cost 1 and cost 2 alone (the ends), then cost 1
     subject to cost 2 <= eps for ``n_eps`` values between the ends, each run from the best
     point found so far that meets its eps. The front: the non-dominated feasible
-    evaluations (of every run)."""
+    evaluations (of every run). ``total_budget``: no further run starts once the history
+    holds that many evaluations."""
     say = progress or (lambda m: None)
     history = history if history is not None else []
     c1, c2 = costs
@@ -597,6 +599,9 @@ def pareto_scan(evaluate, costs: tuple[Cost, Cost], constraints: tuple[Constrain
     if len(ends) == 2:
         e_hi, e_lo = c2(ends[0].values), c2(ends[1].values)
         for k, eps in enumerate(np.linspace(e_hi, e_lo, n_eps + 2)[1:-1]):
+            if total_budget is not None and len(history) >= total_budget:
+                say(f"pareto: {len(history)} evaluations, the total budget: the scan stops")
+                break
             bound = CostBound(f"{c2.label}<={eps:.6g}", c2, eps)
             obj = Objective(c1, (*constraints, bound))
             ok = [e for e in history if obj.feasible(e)]
