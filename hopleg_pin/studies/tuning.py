@@ -379,7 +379,8 @@ class StableWidthEvaluator:
         ix = len(history)
         lo, hi, step = self.kv
         try:
-            res = sweep(p, "control.Kv", lo, hi, step, guess)
+            res = sweep(p, "control.Kv", lo, hi, step, guess, max_halvings=1,
+                        progress=lambda m: self.say(f"  sweep: {m}"))
         except (SimulationFailed, ArithmeticError, RuntimeError, np.linalg.LinAlgError) as e:
             return Evaluation(ix, tuple(x), EvalStatus.FAILED, message=f"{type(e).__name__}: "
                                                                         f"{e}")
