@@ -195,6 +195,14 @@ def run(args) -> int:
         summary = _summary(res, paths, lo, hi)
         if out is not None:
             write_atomic(out / "history.csv", _history_csv(res))
+            if res.best is not None and res.best.touchdown_state is not None:
+                # the optimum's orbit, one period, as `hopleg orbit --out` writes it
+                from ..hybrid.simulate import simulate
+                pb = p
+                for path, v in zip(paths, res.best.x):
+                    pb = replace_path(pb, path, float(v))
+                sim = simulate(pb, hops=1, x0=np.array(res.best.touchdown_state))
+                sim.trajectory.save(out / "best_trajectory.csv")
     if out is not None:
         write_atomic(out / "result.json", json.dumps(jsonable(summary), indent=2) + "\n")
     if args.json:
