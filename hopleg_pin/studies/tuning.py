@@ -442,6 +442,8 @@ class _Driver:
             if np.allclose(e.x, x, rtol=1e-12, atol=1e-300) and \
                     (not grad or not e.ok or e.gradients is not None):
                 if all(t.index != e.index for t in self.trace):
+                    if len(self.trace) >= self.budget:
+                        raise _Budget()
                     self._use(e)
                 return e
         if len(self.trace) >= self.budget:
