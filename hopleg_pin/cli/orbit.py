@@ -79,7 +79,8 @@ def run(args) -> int:
     res = start.orbit
     summary = orbit_summary(res, p)
     if sens_paths:
-        summary["sensitivities"] = _sensitivities(p, res, sens_paths)
+        summary["sensitivities"], summary["sensitivity_steps"] = \
+            _sensitivities(p, res, sens_paths)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         write_atomic(out / "orbit.json", json.dumps(jsonable(summary), indent=2))
@@ -103,13 +104,14 @@ def _sensitivity_paths(p, text):
     return paths
 
 
-def _sensitivities(p, res, paths) -> dict:
-    """{path: {value name: d value / d p}} at the converged orbit (studies/sensitivity.py)."""
+def _sensitivities(p, res, paths) -> tuple[dict, dict]:
+    """({path: {value name: d value / d p}}, {path: finite-difference step}) at the
+    converged orbit (studies/sensitivity.py)."""
     from ..studies.orbit import OrbitProblem, unknowns_of
     from ..studies.sensitivity import orbit_sensitivities
     say(f"orbit: sensitivities to {', '.join(paths)}")
     s = orbit_sensitivities(OrbitProblem(p), unknowns_of(res.touchdown_state), paths)
-    return {path: dict(s.derivatives[path], step=s.steps[path]) for path in paths}
+    return {path: dict(s.derivatives[path]) for path in paths}, dict(s.steps)
 
 
 def _print_human(s: dict) -> None:
@@ -141,7 +143,7 @@ def _print_human(s: dict) -> None:
         print(f"finite-difference check: max |mu_var - mu_fd| = "
               f"{s['fd_multiplier_max_abs_diff']:.2e}")
     for path, d in s.get("sensitivities", {}).items():
-        print(f"d/d {path} (step {d['step']:.3g}): " + ", ".join(
+        print(f"d/d {path} (step {s['sensitivity_steps'][path]:.3g}): " + ", ".join(
             f"{k} {d[k]:+.4g}" for k in ("mean_velocity", "cmske_ratio", "spectral_radius",
                                          "apex_height", "min_ankle_height",
                                          "cost_of_transport") if k in d))
