@@ -45,7 +45,7 @@ import numpy as np
 from ..body.leg import T_PIN
 from ..errors import InputError
 from ..hybrid.engine import HybridRun
-from ..hybrid.leg_system import FLIGHT, LegHybridSystem, is_stance
+from ..hybrid.leg_system import FLIGHT, LegHybridSystem
 
 __all__ = ["Term", "Cost", "Constraint", "CostBound", "parse_cost", "parse_constraints", "control_torques",
            "positive_work", "cost_of_transport", "ALIASES", "TERM_DOCS"]

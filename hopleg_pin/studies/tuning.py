@@ -41,7 +41,7 @@ from ..params import Params, replace_path
 from .cache import params_digest
 from .costs import Constraint, Cost, CostBound
 from .orbit import SCALE, OrbitProblem, state_of, unknowns_of
-from .sensitivity import VALUE_NAMES, check_path, orbit_sensitivities, values_at
+from .sensitivity import VALUE_NAMES, orbit_sensitivities, values_at
 
 __all__ = ["EvalStatus", "TuneStatus", "Evaluation", "Objective", "EvaluationStore",
            "OrbitEvaluator", "StableWidthEvaluator", "minimise", "TuneResult", "pareto_scan",
