@@ -6,7 +6,8 @@ import json
 import math
 from pathlib import Path
 
-from .common import add_common, jsonable, out_dir, params_from_args, say, write_atomic
+from .common import (CliError, add_common, jsonable, out_dir, params_from_args, say,
+                     write_atomic)
 
 __all__ = ["add_parser", "run", "orbit_summary"]
 
@@ -33,7 +34,7 @@ def add_parser(sub) -> None:
 def orbit_summary(res, params) -> dict:
     from ..params import params_to_dict
     from ..studies.orbit import orbit_indicators
-    out = dict(status=res.status, converged=res.converged, stable=res.stable,
+    out = dict(status=res.status.value, converged=res.converged, stable=res.stable,
                residual_norm=res.residual_norm, iterations=res.iterations,
                touchdown_state=[float(v) for v in res.touchdown_state],
                parameters=params_to_dict(params))
@@ -60,6 +61,11 @@ def run(args) -> int:
 
     p = params_from_args(args)
     out = out_dir(args.out)
+    if args.checkpoint:
+        out_dir(str(Path(args.checkpoint).parent), "--checkpoint")
+        if Path(args.checkpoint).is_dir():
+            raise CliError(f"--checkpoint: {args.checkpoint!r} is a directory; allowed: a "
+                           f"file path such as {str(Path(args.checkpoint) / 'homotopy.json')!r}")
     sens_paths = _sensitivity_paths(p, args.sensitivity)
     start = start_orbit(p, args.case, from_scratch=args.from_scratch, check_fd=args.check_fd,
                         checkpoint=Path(args.checkpoint) if args.checkpoint else None,

@@ -31,6 +31,8 @@ import numpy as np
 from ..analysis import (FloquetResult, ShootingResult, ShootingStatus, SimulationFailed,
                         floquet, match_multipliers, monodromy_from_run, newton_solve,
                         poincare_jacobian, saltation_matrix)
+from ..body.coords import (DTH1, DTH12, DTH23, DTHR, DXA, DZA, NX, TH1, TH12, TH23, THR, XA,
+                           ZA)
 from ..body.leg import Leg
 from ..hybrid.engine import HybridRun, RunStatus, central_differences, run_hybrid
 from ..hybrid.leg_system import FLIGHT, LegHybridSystem
@@ -41,11 +43,11 @@ __all__ = ["UNKNOWNS", "OrbitProblem", "OrbitResult", "find_orbit", "unknowns_of
            "state_of", "orbit_indicators"]
 
 #: indices of the shooting unknowns in the 12-state [q, v]
-UNKNOWNS = np.array([6, 7, 2, 3, 4, 5, 8, 9, 10, 11])
+UNKNOWNS = np.array([DXA, DZA, TH1, TH12, TH23, THR, DTH1, DTH12, DTH23, DTHR])
 #: typical magnitudes of the unknowns (m/s, rad, rad/s) for scaling Newton
 SCALE = np.array([1.0, 1.0, 0.3, 0.3, 0.3, 0.3, 3.0, 3.0, 3.0, 3.0])
-E_ZA = np.eye(12)[1]
-E_XA = np.eye(12)[0]
+E_ZA = np.eye(NX)[ZA]
+E_XA = np.eye(NX)[XA]
 
 
 def state_of(u: np.ndarray) -> np.ndarray:
@@ -115,13 +117,14 @@ class OrbitProblem:
         G0 = self.impact_jacobian(x0)
         x0p = s.impact(x0)
         key = s.stance_after_impact(x0)
-        S0 = saltation_matrix(s.flight_rhs(x0), s.mode(key).rhs(x0p), G0, E_ZA)
+        S0 = saltation_matrix(s.flight_rhs(x0), s.mode(key).rhs(x0p), G0, s.section_normal(x0))
         inner = HybridRun(run.status, run.arcs, run.events[:-1])
         M_inner = monodromy_from_run(inner)  # from just after the first impact to T-
         M = M_inner @ S0
         last = run.events[-1]
         f_end = s.flight_rhs(last.x_minus)
-        DP = poincare_jacobian(M_inner @ G0, f_end, E_ZA)[np.ix_(UNKNOWNS, UNKNOWNS)]
+        DP = poincare_jacobian(M_inner @ G0, f_end, s.section_normal(last.x_minus))[
+            np.ix_(UNKNOWNS, UNKNOWNS)]
         self._last = (np.array(u, dtype=float), M, DP, run)
         return M, DP, run
 
@@ -174,7 +177,7 @@ def orbit_indicators(h: Hop) -> dict:
 class OrbitResult:
     """A shooting solve and, if converged, the orbit's stability and indicators."""
 
-    status: str
+    status: ShootingStatus                 # str-valued enum: .value is the JSON string
     converged: bool
     residual_norm: float
     iterations: int
@@ -211,7 +214,7 @@ def find_orbit(params: Params | Leg, guess: np.ndarray, *, tol: float = 1e-9,
                                        tol=tol, max_iter=max_iter)
     converged = sol.status == ShootingStatus.CONVERGED
     x0 = state_of(sol.u)
-    res = OrbitResult(status=sol.status.value, converged=converged,
+    res = OrbitResult(status=sol.status, converged=converged,
                       residual_norm=float(sol.residual_norm), iterations=sol.iterations,
                       touchdown_state=x0, message=sol.message, trace=tuple(sol.trace),
                       params=prob.params)
