@@ -84,7 +84,7 @@ def test_positive_work_is_the_integral_of_positive_power(system):
     X = arc.sample(t, 12)
     P = []
     for x in X:
-        tau = system.flight_tau(x) - system._spring_tau(x[:6])
+        tau = system.flight_tau(x) - system.springs.torques(x)
         assert np.allclose(tau, control_torques(system, x, FLIGHT))
         P.append(np.maximum(tau * (T_PIN @ x[6:]), 0).sum())
     ref = float(np.sum((np.array(P[1:]) + np.array(P[:-1])) / 2 * np.diff(t)))

@@ -72,19 +72,11 @@ def _value(values: Mapping[str, float], name: str) -> float:
 
 # --------------------------------------------------------------------------- torques, work
 def control_torques(system: LegHybridSystem, x: np.ndarray, mode: Hashable) -> np.ndarray:
-    """The control torques of (3)-(9) at x in ``mode``, Pinocchio joint order [N m].
-
-    The one adapter to the hybrid system's controllers: controller objects with
-    ``torques(x, mode)`` where they exist, else the total joint torques minus the springs'."""
-    if hasattr(system, "flight_controller"):
-        ctrl = system.flight_controller if mode == FLIGHT else system.ground_controller
-        return np.asarray(ctrl.torques(x, mode), dtype=float)
-    q = np.asarray(x[:6])
-    spring = system._spring_tau(q)
-    if mode == FLIGHT:
-        return system.flight_tau(x) - spring
-    _, s12, s23 = mode
-    return system.stance_tau(x, s12, s23) - spring
+    """The control torques of (3)-(9) at x in ``mode``, Pinocchio joint order [N m]: the
+    hybrid system's flight or ground controller (``torques(x, mode)``), without the springs.
+    The one place where the costs meet the controllers."""
+    ctrl = system.flight_controller if mode == FLIGHT else system.ground_controller
+    return np.asarray(ctrl.torques(x, mode), dtype=float)
 
 
 def positive_work(system: LegHybridSystem, run: HybridRun, dt: float = 1e-3) -> float:

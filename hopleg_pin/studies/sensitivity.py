@@ -70,10 +70,9 @@ def check_path(params: Params, path: str, option: str = "--vary") -> float:
         value = get_path(params, path)
         replace_path(params, path, value)
         return value
-    except AttributeError:
-        pass
-    except (TypeError, ValueError) as e:
-        raise InputError(f"{option} {path}: not a numeric parameter ({e})") from None
+    except (AttributeError, TypeError, ValueError) as e:
+        if "unknown" not in str(e) and not isinstance(e, AttributeError):
+            raise InputError(f"{option} {path}: not a numeric parameter ({e})") from None
     parts = path.split(".")
     obj, good = params, []
     for part in parts:

@@ -379,14 +379,15 @@ class StableWidthEvaluator:
         ix = len(history)
         lo, hi, step = self.kv
         try:
-            res = sweep(p, "control.Kv", lo, hi, step, guess, max_halvings=1,
+            res = sweep(p, "control.Kv", lo, hi, step, guess,
                         progress=lambda m: self.say(f"  sweep: {m}"))
         except (SimulationFailed, ArithmeticError, RuntimeError, np.linalg.LinAlgError) as e:
             return Evaluation(ix, tuple(x), EvalStatus.FAILED, message=f"{type(e).__name__}: "
                                                                         f"{e}")
         start = [q for q in res.points if q.direction == 0]
         if not start:
-            return Evaluation(ix, tuple(x), EvalStatus.LOST, message=res.status)
+            return Evaluation(ix, tuple(x), EvalStatus.LOST,
+                              message=str(getattr(res.status, "value", res.status)))
         w, pieces = stable_width(res.points, lo)
         widest = max(pieces, key=lambda ab: ab[1] - ab[0]) if pieces else (math.nan, math.nan)
         q = start[0]
