@@ -199,7 +199,9 @@ def test_cli_sweep_interrupted_by_sigint_keeps_its_points_and_resumes(tmp_path):
     out = tmp_path / "kv"
     cmd = [sys.executable, "-m", "hopleg_pin.cli", "sweep", "--case", "A", "--param",
            "control.Kv", "--from", "0.4", "--to", "0.55", "--step", "0.05", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # a test run started in the background inherits SIGINT ignored: give the child the default
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 120
     while time.time() < deadline:
         rows = list(csv.DictReader((out / "points.csv").open())) if \
