@@ -69,12 +69,14 @@ class BranchPoint:
     spectral_radius: float
     signature: tuple[str, ...] = ()
     dp_ds: float | None = None
+    multipliers: tuple[complex, ...] = ()
 
     @classmethod
     def of(cls, pt: ArclengthPoint) -> "BranchPoint":
         info: PointInfo = pt.info
         return cls(pt.p, pt.u, info.spectral_radius, tuple(info.signature),
-                   None if pt.tangent is None else float(pt.tangent[-1]))
+                   None if pt.tangent is None else float(pt.tangent[-1]),
+                   tuple(info.multipliers))
 
 
 @dataclass(frozen=True)
@@ -203,9 +205,14 @@ def _stability_change(solver, a, b, fa, fb, tol_p) -> Bifurcation:
     try:
         corr, info = last[sigma] if sigma in last else chord.solve(sigma)
     except _NoPoint:
-        return Bifurcation(BifurcationType.FOLD, 0.5 * (a.p + b.p), (), (a.p, b.p), False,
+        # no point between: classified by the unstable end's multipliers, not located
+        ends = [q for q in (a, b) if q.multipliers]
+        ms = max(ends, key=lambda q: q.spectral_radius).multipliers if ends else ()
+        typ, ang = classify_crossing(ms) if ms else (BifurcationType.FOLD, None)
+        return Bifurcation(typ, 0.5 * (a.p + b.p), tuple(ms), (a.p, b.p), False, ang,
                            evaluations=chord.evaluations,
-                           detail="the radius crosses 1 here; no point to classify it")
+                           detail="no branch point could be solved between the two points: "
+                                  "value = their midpoint, type from the unstable one")
     typ, ang = classify_crossing(info.multipliers)
     return Bifurcation(typ, chord.p_of(corr), tuple(info.multipliers), (a.p, b.p), ok, ang,
                        solver.up_of(corr.y)[0], chord.evaluations)

@@ -124,7 +124,7 @@ class SweepPoint:
 
     def branch_point(self) -> BranchPoint:
         return BranchPoint(self.value, unknowns_of(np.array(self.touchdown_state)),
-                           self.spectral_radius, self.events, self.dp_ds)
+                           self.spectral_radius, self.events, self.dp_ds, self.multipliers)
 
 
 @dataclass(frozen=True)
