@@ -77,8 +77,9 @@ def load_trajectory(path: Path) -> TrajectoryData:
 
 
 def simulated_trajectory(params, hops: int, case: str | None = None) -> TrajectoryData:
-    """Simulate ``hops`` hops from simulate()'s default touchdown state."""
-    from ..hybrid.simulate import simulate
+    """Simulate ``hops`` hops from the default start of ``hopleg simulate`` (the orbit's
+    touchdown state where the start policy finds one, else the standing start)."""
+    from ..api import simulate
     from ..params import params_to_dict
     if hops < 1:
         raise PlotError(f"--hops: got {hops}; allowed: an integer >= 1")
