@@ -26,6 +26,8 @@ __all__ = [
     "Control",
     "Readings",
     "Limits",
+    "Ground",
+    "Contact",
     "Params",
     "load_params",
     "default_config_path",
@@ -177,6 +179,37 @@ class Limits:
                      lo_open=True)
 
 
+def _pd(default: Any, doc: str, unit: str, lo: float | None = None, hi: float | None = None,
+        *, lo_open: bool = False, deg: bool = False, inf_ok: bool = False):
+    """Field metadata as :func:`_p`, with a default (tables added later are optional in a
+    TOML file, at the value that reproduces the earlier model); ``inf_ok`` admits +inf."""
+    return field(default=default, metadata=dict(doc=doc, unit=unit, lo=lo, hi=hi,
+                                                lo_open=lo_open, deg=deg, choices=None,
+                                                inf_ok=inf_ok))
+
+
+@dataclass(frozen=True)
+class Ground:
+    """The ground: a plane through the origin, inclined by ``slope`` (issue 12)."""
+
+    slope: float = _pd(0.0, "inclination of the ground plane, positive uphill toward +x "
+                            "(TOML and --set: slope_deg); gravity stays along world -z",
+                       "rad", math.radians(-30.0), math.radians(30.0), deg=True)
+
+
+@dataclass(frozen=True)
+class Contact:
+    """The foot's contacts with the ground (issue 12)."""
+
+    friction: float = _pd(math.inf, "Coulomb friction coefficient mu of the ground (inf: the "
+                                    "tiptoe never slips, the paper's assumption)", "1", 0.0,
+                          None, lo_open=True, inf_ok=True)
+    heel: bool = _pd(False, "the heel is a second unilateral contact (false: the tiptoe "
+                            "alone, the paper's model)", "-")
+    heel_offset: float = _pd(0.0, "distance of the heel contact point behind the ankle B, "
+                                  "along the foot (0: the ankle B itself)", "m", 0.0, 0.2)
+
+
 @dataclass(frozen=True)
 class Params:
     """A complete parameter set."""
@@ -189,6 +222,10 @@ class Params:
     cases: Mapping[str, Mapping[str, float]] = _p(
         "named cases: dotted-path overrides, e.g. {'A': {'control.Kv': 0.4}}", "-")
     source: str = _p("file the parameters were read from", "-")
+    ground: Ground = field(default_factory=Ground, metadata=dict(doc="the ground plane",
+                                                                 unit="-"))
+    contact: Contact = field(default_factory=Contact, metadata=dict(doc="foot contacts",
+                                                                    unit="-"))
 
     @property
     def kB(self) -> float:
@@ -239,7 +276,7 @@ def _check_scalar(key: str, value: Any, f: dataclasses.Field) -> Any:
                              f"allowed: a number in {md['unit']}")
     v = float(value)
     unit = "deg" if md.get("deg") else md["unit"]
-    if not math.isfinite(v):
+    if not math.isfinite(v) and not (md.get("inf_ok") and v == math.inf):
         raise ParameterError(f"{key}: got {value!r}; allowed: a finite number in {unit}")
     if md.get("deg"):
         v = math.radians(v)
@@ -278,6 +315,23 @@ def _build(cls, table: Mapping[str, Any], prefix: str):
         else:
             kwargs[name] = _check_scalar(f"{prefix}.{tkey}", table[tkey], f)
     return cls(**kwargs)
+
+
+def _build_optional(cls, table: Mapping[str, Any], prefix: str):
+    """A table whose keys have defaults: the missing ones take them."""
+    if not isinstance(table, Mapping):
+        raise ParameterError(f"{prefix}: got {table!r}; allowed: a table")
+    full = {}
+    for f in dataclasses.fields(cls):
+        tkey = f"{f.name}_deg" if f.metadata.get("deg") else f.name
+        dflt = math.degrees(f.default) if f.metadata.get("deg") else f.default
+        full[tkey] = table.get(tkey, dflt)
+    extra = set(table) - set(full)
+    if extra:
+        k = sorted(extra)[0]
+        raise ParameterError(f"{prefix}.{k}: unknown key; allowed keys in [{prefix}]: "
+                             f"{', '.join(sorted(full))}")
+    return _build(cls, full, prefix)
 
 
 _NESTED = {Body: {"foot": Segment, "shank": Segment, "thigh": Segment, "wheel": Wheel}}
@@ -325,7 +379,8 @@ def params_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Params:
     """Build and validate a :class:`Params` from the parsed TOML tables."""
     sections = {"body": Body, "springs": Springs, "control": Control, "readings": Readings,
                 "limits": Limits}
-    unknown = set(data) - set(sections) - {"cases"}
+    optional = {"ground": Ground, "contact": Contact}   # default: the paper's model
+    unknown = set(data) - set(sections) - set(optional) - {"cases"}
     if unknown:
         k = sorted(unknown)[0]
         raise ParameterError(f"{k}: unknown table; allowed tables: "
@@ -335,6 +390,9 @@ def params_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Params:
         if name not in data:
             raise ParameterError(f"{name}: missing table [{name}] in {source}")
         built[name] = _build(cls, data[name], name)
+    for name, cls in optional.items():
+        if name in data:
+            built[name] = _build_optional(cls, data[name], name)
     _check_body(built["body"])
     p = Params(**built, cases=MappingProxyType({}), source=source)
     cases = _parse_cases(data.get("cases", {}), p)
@@ -422,7 +480,8 @@ def params_to_dict(p: Params) -> dict[str, Any]:
                 out[f.name] = v
         return out
 
-    d = {k: conv(getattr(p, k)) for k in ("body", "springs", "control", "readings", "limits")}
+    d = {k: conv(getattr(p, k)) for k in ("body", "springs", "control", "readings", "limits",
+                                          "ground", "contact")}
     d["cases"] = {k: dict(v) for k, v in p.cases.items()}
     d["source"] = p.source
     return d

@@ -1,9 +1,16 @@
 """The energy E = T + U the ground law (7)-(8) regulates, beside its gradient.
 
-T includes the wheel's spin; U is gravity (zero at z = 0) plus, by the reading
+T includes the wheel's spin; U is gravity plus, by the reading
 ``energy_includes_springs``, the spring energy. :meth:`Energy.value` and
 :meth:`Energy.value_and_gradient` are the calc / calcDiff pair: the sum that makes E out
 of its parts is written once (:meth:`Energy._total`); the parts come from Pinocchio.
+
+The zero of gravity is the ground beneath the tiptoe A: z = 0 on the flat ground; on an
+inclined ground the plane's height at x_A (U = m g (z_G - z_ground(x_A))), so that E is
+invariant under the translation along the plane (the symmetry of a relative periodic orbit
+on a slope) and the ground law (7)-(8) regulates the energy relative to the ground the leg
+stands on, not to a fixed world height (which would drain or pump energy hop by hop).
+In stance x_A is constant: the datum is a constant, the dynamics are unchanged.
 """
 
 from __future__ import annotations
@@ -11,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .coords import K_PIN, NQ, state_to_pin
+from .coords import K_PIN, NQ, XA, state_to_pin
 from .springs import JointSprings
 
 __all__ = ["Energy"]
@@ -24,7 +31,7 @@ class Energy:
     dT/dq; ``data`` is the caller's workspace)."""
 
     def __init__(self, model: pin.Model, data: pin.Data, springs: JointSprings,
-                 springs_in_energy: bool):
+                 springs_in_energy: bool, ground=None):
         self.model, self.data = model, data
         self.springs = springs
         self.springs_in_energy = bool(springs_in_energy)
@@ -37,10 +44,16 @@ class Energy:
         self._z_gravity = self.mgrav[0] == 0.0 and self.mgrav[1] == 0.0
         self._mgz = float(self.mgrav[2])
         self._dEp = np.empty(2 * NQ)
+        # the datum z_ground(x_A) = height + tan(slope) x_A (None: z = 0, the flat ground)
+        self._datum = None if ground is None or (ground.slope == 0.0 and
+                                                 ground.height == 0.0) else \
+            (float(ground.height), float(np.tan(ground.slope)))
 
     def _total(self, kinetic: float, gravity: float, x: np.ndarray) -> float:
         """E = T + U_gravity (+ the springs by reading)."""
         E = kinetic + gravity
+        if self._datum is not None:
+            E += self._mgz * (self._datum[0] + self._datum[1] * x[XA])
         if self.springs_in_energy:
             E += self.springs.energy(x)
         return E
@@ -74,6 +87,8 @@ class Energy:
             U = -float(self.mgrav.dot(c))
         E = self._total(float(vh.dot(Mv)), U, x)
         dE = dEp.dot(K_PIN)
+        if self._datum is not None:
+            dE[XA] += self._mgz * self._datum[1]
         if self.springs_in_energy:
             dE += self.springs.energy_gradient(x)
         return E, dE

@@ -19,6 +19,7 @@ from scipy.optimize import brentq
 from ..params import Params, load_params
 from .coords import C_PIN, GAMMA_Q, NQ, T_INV, T_PIN, from_pin, to_pin  # noqa: F401 (re-export)
 from .energy import Energy
+from .foot import add_heel_frame, ground_of
 from .momentum import TiptoeMomentum
 from .springs import JointSprings
 from .urdf import JOINT_NAMES, POINT_FRAMES, urdf_from_body
@@ -40,6 +41,7 @@ class Leg:
         self.urdf_path = None if urdf_path is None else str(urdf_path)
         self.model.gravity.linear = np.array([0.0, 0.0, -params.body.gravity])
         self._check_structure()
+        add_heel_frame(self.model, params.contact.heel_offset)
         self.data = self.model.createData()
         self.frame_ids = {n: self.model.getFrameId(n) for n in POINT_FRAMES}
         self.foot_joint = self.model.getJointId("foot")
@@ -48,7 +50,8 @@ class Leg:
         self.alpha12, self.alpha23 = params.springs.alpha12, params.springs.alpha23
         self.springs_in_energy = params.readings.energy_includes_springs
         self.springs = JointSprings.of(params)
-        self.energy_model = Energy(self.model, self.data, self.springs, self.springs_in_energy)
+        self.energy_model = Energy(self.model, self.data, self.springs, self.springs_in_energy,
+                                   ground_of(params))
         self._momenta: dict[tuple[bool, bool], TiptoeMomentum] = {}
 
     def _check_structure(self) -> None:

@@ -32,7 +32,8 @@ import pinocchio as pin
 from ..body.contact import PRIMARY, TIPTOE_FRAME, ContactPoint, ContactSet
 from ..body.coords import DTH12, DTH23, NQ, T_INV, TH12, TH23, state_to_pin
 from ..body.energy import Energy
-from ..body.ground import FLAT_GROUND, PlaneGround
+from ..body.foot import contact_points
+from ..body.ground import PlaneGround
 from ..body.leg import Leg
 from ..body.momentum import TiptoeMomentum
 from ..body.springs import JointSprings
@@ -52,7 +53,8 @@ class LegHybridSystem:
 
     ``contacts``: the contact points (default: the tiptoe A on ``ground``); the first is the
     primary one (named ``"toe"``: events 'touchdown' / 'liftoff', the 3-element stance
-    keys). ``ground``: the ground of the default contact (default: flat at z = 0).
+    keys). ``ground``: the ground of the default contact (default: ``params.ground``; the
+    default contacts are those of ``params.contact``, body/foot.py).
     ``flight`` / ``ground_law``: controllers with ``torques(x, mode)`` and
     ``torques_jacobian(x, mode)`` (default: the paper's laws from the parameters).
     """
@@ -66,19 +68,23 @@ class LegHybridSystem:
         self.mass = leg.mass
         self.limits = p.limits
         self.springs = JointSprings.of(p)
+        if contacts is None:
+            # from the parameters: the tiptoe (and the heel) on params.ground
+            contacts = contact_points(p) if ground is None else \
+                (ContactPoint(PRIMARY, TIPTOE_FRAME, ground),)
+        elif ground is not None:
+            raise ValueError("LegHybridSystem: pass the ground with each ContactPoint when "
+                             "contacts are given")
+        #: the ground of the primary contact (energy datum, falls, feasibility)
+        self.ground = contacts[0].ground
         self.energy_model = Energy(self.model, self.data, self.springs,
-                                   p.readings.energy_includes_springs)
+                                   p.readings.energy_includes_springs, self.ground)
         self.momentum = TiptoeMomentum.of(self.model, self.data, p)
         self.hip_rest = hip_rest_angle(leg)
         self.flight_controller = flight if flight is not None else \
             FlightController(p.control, self.momentum)
         self.ground_controller = ground_law if ground_law is not None else \
             GroundController(p.control, p.readings, self.energy_model, self.hip_rest)
-        if contacts is None:
-            contacts = (ContactPoint(PRIMARY, TIPTOE_FRAME, ground or FLAT_GROUND),)
-        elif ground is not None:
-            raise ValueError("LegHybridSystem: pass the ground with each ContactPoint when "
-                             "contacts are given")
         names = [c.name for c in contacts]
         if not names or len(set(names)) != len(names):
             raise ValueError(f"contacts: names {names}; allowed: one or more distinct names")
@@ -360,10 +366,10 @@ class LegHybridSystem:
 
     # ---------------------------------------------------------------- guards
     def _hip_height_margin(self, x: np.ndarray) -> float:
-        return self.leg.points(x[:6])["D"][1] - self.limits.fall_height
+        return self.ground.distance(*self.leg.points(x[:6])["D"]) - self.limits.fall_height
 
     def _com_height_margin(self, x: np.ndarray) -> float:
-        return self.leg.com(x[:6])[1] - self.limits.fall_height
+        return self.ground.distance(*self.leg.com(x[:6])) - self.limits.fall_height
 
 
 def _unit(i: int):

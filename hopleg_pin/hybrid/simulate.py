@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..body.coords import GAMMA_Q
 from ..body.impact import cmske, friction_needed
 from ..body.leg import Leg, load_leg
 from ..params import Params
@@ -55,10 +56,10 @@ class Hop:
     flight_time: float             # s
     period: float                  # s
     flight_fraction: float         # t_F / t_per
-    apex_height: float             # m, max z_A in the flight
+    apex_height: float             # m, max height of A above the ground in the flight
     apex_com_height: float         # m, max z_G in the flight
     mean_velocity: float           # m/s, (x_A at next touchdown - x_A here) / period
-    min_ankle_height: float        # m, min z_B over the hop
+    min_ankle_height: float        # m, min height of B above the ground over the hop
     toe_ahead_of_com: float        # m, x_A - x_G at touchdown
     friction_needed: float         # (15) at touchdown
     impulse_ratio: float           # |P_x / P_z| of the impact impulse
@@ -212,6 +213,9 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
         x = e0.x_minus
         q, v = x[:6], x[6:]
         H = leg.mass_matrix(q)
+        gnd = system.ground
+        # gamma_q rows along the ground's tangent and normal (flat: [xA, zA]) for (15)
+        gamma_tn = np.vstack([gnd.tangent @ GAMMA_Q, gnd.normal @ GAMMA_Q])
         T = 0.5 * float(v @ H @ v)
         Tc = cmske(H, v)
         P = system.impulse(x)
@@ -226,7 +230,9 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
         tst = traj.t[st]
         pulling = np.nonzero(~push)[0]
         first_push = np.argmax(push) if push.any() else len(push)
-        zB = np.array([leg.points(qi)["B"][1] for qi in traj.q[in_hop]])
+        # heights above the ground (along its normal; flat: z)
+        zB = np.array([gnd.distance(*leg.points(qi)["B"]) for qi in traj.q[in_hop]])
+        zA = np.array([gnd.distance(*qi[:2]) for qi in traj.q[fl]])
         zG = np.array([leg.com(qi)[1] for qi in traj.q[fl]]) if fl.any() else np.array([0.0])
         period = e1.t - e0.t
         switches = sum(1 for e in run.events if e0.t < e.t < t_lo and e.name.startswith("switch"))
@@ -238,12 +244,12 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
             effective_mass=2 * Tc / float(v[0] ** 2 + v[1] ** 2) if (v[0] or v[1]) else math.nan,
             stance_time=t_lo - e0.t,
             flight_time=e1.t - t_lo, period=period, flight_fraction=(e1.t - t_lo) / period,
-            apex_height=float(traj.q[fl, 1].max()) if fl.any() else 0.0,
+            apex_height=float(zA.max()) if fl.any() else 0.0,
             apex_com_height=float(zG.max()),
             mean_velocity=(e1.x_minus[0] - e0.x_minus[0]) / period,
             min_ankle_height=float(zB.min()),
             toe_ahead_of_com=float(q[0] - leg.com(q)[0]),
-            friction_needed=friction_needed(H), impulse_ratio=abs(P[0] / P[1]),
+            friction_needed=friction_needed(H, gamma_tn), impulse_ratio=abs(P[0] / P[1]),
             # F_x / F_z diverges where F_z -> 0 at lift-off (F_x need not vanish with it)
             stance_force_ratio_max=float(np.max(np.abs(Fx[firm] / Fz[firm]))) if push.any()
             else math.nan,

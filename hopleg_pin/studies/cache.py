@@ -25,7 +25,9 @@ def cache_path() -> Path:
 
 # fields added after entries were cached: left out of the digest at the value that
 # reproduces the earlier behaviour, so those entries stay valid
-_ADDED_LATER = {("readings", "pi_a_wheel_spin"): True}
+_ADDED_LATER = {("readings", "pi_a_wheel_spin"): True, ("ground", "slope_deg"): 0.0,
+                ("contact", "friction"): float("inf"), ("contact", "heel"): False,
+                ("contact", "heel_offset"): 0.0}
 
 
 def params_digest(p: Params) -> str:
@@ -35,6 +37,8 @@ def params_digest(p: Params) -> str:
     for (section, key), old in _ADDED_LATER.items():
         if d.get(section, {}).get(key) == old:
             del d[section][key]
+            if not d[section]:
+                del d[section]
     return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 

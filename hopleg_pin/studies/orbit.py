@@ -149,7 +149,10 @@ class OrbitProblem:
         return central_differences(f, u, eps * np.maximum(np.abs(u), SCALE))
 
     def floquet(self, M: np.ndarray, x0: np.ndarray) -> FloquetResult:
-        return floquet(M, (("time shift", self.system.flight_rhs(x0)), ("symmetry", E_XA)),
+        # the symmetry: translation along the ground (flat: e_xA)
+        t = self.system.ground.tangent
+        sym = t[0] * E_XA + t[1] * E_ZA
+        return floquet(M, (("time shift", self.system.flight_rhs(x0)), ("symmetry", sym)),
                        n_zero=3, tol=1e-5, angle_tol=1e-3, zero_tol=1e-7)
 
 
