@@ -26,6 +26,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Hashable, Sequence
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -40,6 +42,7 @@ from ..body.springs import JointSprings
 from ..control import (FLIGHT, FlightController, GroundController, hip_rest_angle, is_stance,
                        stance_contacts, stance_key, stance_signs)
 from .engine import Guard, RunStatus, Transition, central_differences
+from .slip import SlipModel, is_sliding
 
 __all__ = ["FLIGHT", "LegHybridSystem", "stance_key", "is_stance", "stance_signs"]
 
@@ -103,6 +106,9 @@ class LegHybridSystem:
         self._flight_transitions = (*(self._touchdown(c.name, ()) for c in self.contacts),
                                     *self._fall)
         self._jacobians = None
+        #: the tiptoe's slip on a ground of finite friction (hybrid/slip.py); None: it sticks
+        mu = p.contact.friction
+        self.slip = SlipModel(self, mu) if math.isfinite(mu) else None
 
     # ---------------------------------------------------------------- assembly
     def contact_set(self, names: tuple[str, ...]) -> ContactSet:
@@ -137,7 +143,7 @@ class LegHybridSystem:
         """d(x+)/d(x-) of the touchdown reset, from Pinocchio's impulse derivatives (by
         central differences for a redundant contact set, see ContactSet.redundant)."""
         names = contacts or self.primary
-        if self.contact_set(names).redundant:
+        if self.contact_set(names).redundant or self._slips_at_impact(x, names):
             return central_differences(lambda y: self.impact(y, names), x)
         return self.jacobians.impact_jacobian(x, names)
 
@@ -165,6 +171,8 @@ class LegHybridSystem:
                          rhs_jac_fn=lambda x: self.jacobians.flight_rhs_jacobian(x))
         if not is_stance(key):
             raise KeyError(f"unknown mode {key!r}")
+        if is_sliding(key):
+            return self.slip.make_mode(key)
         s12, s23 = stance_signs(key)
         names = self._names(key)
         cset = self.contact_set(names)
@@ -202,6 +210,10 @@ class LegHybridSystem:
                     Guard(f"release_{name}", lambda x, k=k: self.friction_bound(x) - abs(
                         self.stuck_torques(x, s12, s23, names)[k]), -1),
                     target=lambda x, k=k, j=j: self._released(x, key, j, k)))
+        if self.slip is not None and names == self.primary:
+            trs.append(self.slip.slip_transition(key) if not sliding else Transition(
+                Guard("slip", lambda x: self.slip.cone_margin(x, key), -1),
+                status=RunStatus.SLIDING))   # slip of a Filippov-stuck stance: not modelled
         trs.extend(self._fall)
         if not analytic:
             def both(x):
@@ -322,6 +334,8 @@ class LegHybridSystem:
 
     def contact_forces(self, x: np.ndarray, key: Hashable) -> np.ndarray:
         """(n_c, 2): [F_t, F_n] of the ground on each active contact of stance ``key`` [N]."""
+        if is_sliding(key):
+            return self.slip.forces(x, key)
         s12, s23 = stance_signs(key)
         names = self._names(key)
         _, lam, _ = self._stance_solve(x, s12, s23, names)
@@ -334,7 +348,10 @@ class LegHybridSystem:
     # ---------------------------------------------------------------- impact
     def impact(self, x: np.ndarray, contacts: tuple[str, ...] | None = None) -> np.ndarray:
         """Touchdown reset (16): q unchanged, v+ from Pinocchio's impulseDynamics with the
-        contacts that hold after it (default: the primary one)."""
+        contacts that hold after it (default: the primary one); with finite friction an
+        impulse outside the cone makes it a sliding impact (hybrid/slip.py)."""
+        if self._slips_at_impact(x, contacts):
+            return self.slip.sliding_impact(x)[0]
         cs = self.contact_set(contacts or self.primary)
         qp, vp = state_to_pin(x)
         out = np.empty(12)
@@ -348,6 +365,8 @@ class LegHybridSystem:
         """Contact impulse [P_t, P_n] on the first contact of the touchdown at x [N s]
         (P_n > 0: the ground pushes; flat ground: [P_x, P_z])."""
         names = contacts or self.primary
+        if self._slips_at_impact(x, names):
+            return self.slip.sliding_impact(x)[2]
         self.impact(x, names)
         cs = self.contact_set(names)
         return np.array(cs.contacts[0].split(cs.data.impulse_c[:3]))
@@ -357,8 +376,15 @@ class LegHybridSystem:
         """The stance mode the impact at x_minus leads to: the sign state of (7)-(8) from the
         post-impact joint velocities."""
         names = contacts or self.primary
+        if self._slips_at_impact(x_minus, names):
+            xp, sigma, _ = self.slip.sliding_impact(x_minus)
+            return self.slip.key(_sign(xp[DTH12]), _sign(xp[DTH23]), sigma)
         xp = self.impact(x_minus, names)
         return self._key(_sign(xp[DTH12]), _sign(xp[DTH23]), names)
+
+    def _slips_at_impact(self, x: np.ndarray, contacts) -> bool:
+        return self.slip is not None and (contacts or self.primary) == self.primary and \
+            self.slip.impact_slips(x)
 
     def section_normal(self, x: np.ndarray) -> np.ndarray:
         """h_x of the Poincare section: the primary contact's touchdown guard."""

@@ -70,6 +70,13 @@ class Hop:
     sign_switches: int             # sgn switches of the ground law in stance
     theta_r_min: float             # rad
     theta_r_max: float             # rad
+    # issue 12 (defaults: the paper's model, nothing of it happens)
+    impact_slipped: bool = False   # the touchdown impulse left the friction cone
+    slip_time: float = 0.0         # s the tiptoe slid in the stance
+    slip_distance: float = 0.0     # m the tiptoe moved along the ground in the stance
+    heel_impacts: tuple = ()       # s after the touchdown: the heel's touchdowns (impacts)
+    heel_liftoffs: tuple = ()      # s after the touchdown: the heel's lift-offs
+    heel_time: float = 0.0         # s the heel was on the ground
 
 
 HOP_KEYS = tuple(f.name for f in Hop.__dataclass_fields__.values())
@@ -237,6 +244,11 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
         period = e1.t - e0.t
         switches = sum(1 for e in run.events if e0.t < e.t < t_lo and e.name.startswith("switch"))
         thr = traj.q[in_hop, 5]
+        arcs = [a for a in run.arcs if e0.t <= a.t_start < t_lo]
+        slid = [a for a in arcs if len(a.mode) > 4 and is_stance(a.mode)]
+        x_lo = lo[0].x_minus
+        heel = [a for a in arcs if is_stance(a.mode) and len(a.mode) > 3 and
+                "heel" in a.mode[3]]
         out.append(Hop(
             index=k, t_touchdown=e0.t, touchdown_state=tuple(float(a) for a in x),
             energy_before_impact=system.energy(x), kinetic_energy_before=T, cmske=Tc,
@@ -256,5 +268,13 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
             peak_vertical_force=float(Fz.max()) if Fz.size else math.nan,
             pull_duration=float(tst[first_push] - tst[0]) if first_push and pulling.size else 0.0,
             min_vertical_force=float(Fz.min()) if Fz.size else math.nan,
-            sign_switches=switches, theta_r_min=float(thr.min()), theta_r_max=float(thr.max())))
+            sign_switches=switches, theta_r_min=float(thr.min()), theta_r_max=float(thr.max()),
+            impact_slipped=bool(arcs and arcs[0] in slid),
+            slip_time=float(sum(a.t_end - a.t_start for a in slid)),
+            slip_distance=float(gnd.tangent @ (x_lo[:2] - e0.x_plus[:2])),
+            heel_impacts=tuple(e.t - e0.t for e in run.events
+                               if e.name == "touchdown_heel" and e0.t < e.t < e1.t),
+            heel_liftoffs=tuple(e.t - e0.t for e in run.events
+                                if e.name == "liftoff_heel" and e0.t < e.t < e1.t),
+            heel_time=float(sum(a.t_end - a.t_start for a in heel))))
     return out

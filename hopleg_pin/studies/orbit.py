@@ -171,7 +171,10 @@ def orbit_indicators(h: Hop) -> dict:
                 stance_force_ratio_max=h.stance_force_ratio_max,
                 pull_duration=h.pull_duration, min_vertical_force=h.min_vertical_force,
                 energy_before_impact=h.energy_before_impact,
-                effective_mass=h.effective_mass)
+                effective_mass=h.effective_mass,
+                impact_slipped=h.impact_slipped, slip_time=h.slip_time,
+                slip_distance=h.slip_distance, heel_impacts=list(h.heel_impacts),
+                heel_liftoffs=list(h.heel_liftoffs), heel_time=h.heel_time)
 
 
 @dataclass(frozen=True)
