@@ -43,6 +43,9 @@ class ContactPoint:
     frame: str
     ground: PlaneGround = FLAT_GROUND
     unilateral: bool = True
+    #: a secondary contact that would have to pull right after its impact (or when the
+    #: other contact lifts) does not hold: it separates at once (LegHybridSystem.settle)
+    release_pulling: bool = False
 
     @property
     def touchdown_event(self) -> str:

@@ -5,7 +5,8 @@
   not the world, so the laws (3)-(9), which measure in world x and z, keep their meaning);
 - :func:`contact_points`: the tiptoe A on that ground, and with ``contact.heel`` the heel
   (frame ``heel``, ``contact.heel_offset`` behind the ankle B along the foot) as a second
-  unilateral contact;
+  unilateral contact that separates at once where it would have to pull
+  (``release_pulling``: the ground cannot pull a heel down);
 - :func:`add_heel_frame`: the ``heel`` frame on the foot link of a model.
 """
 
@@ -35,7 +36,7 @@ def contact_points(params) -> tuple[ContactPoint, ...]:
     g = ground_of(params)
     pts = [ContactPoint(PRIMARY, TIPTOE_FRAME, g)]
     if params.contact.heel:
-        pts.append(ContactPoint(HEEL, HEEL_FRAME, g))
+        pts.append(ContactPoint(HEEL, HEEL_FRAME, g, release_pulling=True))
     return tuple(pts)
 
 

@@ -186,7 +186,7 @@ class LegHybridSystem:
                 continue
             rest = tuple(n for n in names if n != c.name)
             target = (lambda x: FLIGHT) if not rest else \
-                (lambda x, rest=rest: self._key(s12, s23, rest))
+                (lambda x, rest=rest: self.settle(x, self._key(s12, s23, rest)))
             trs.append(Transition(
                 Guard(c.point.liftoff_event,
                       lambda x, k=k: self.contact_forces(x, key)[k][1], self.liftoff_direction,
@@ -380,7 +380,27 @@ class LegHybridSystem:
             xp, sigma, _ = self.slip.sliding_impact(x_minus)
             return self.slip.key(_sign(xp[DTH12]), _sign(xp[DTH23]), sigma)
         xp = self.impact(x_minus, names)
-        return self._key(_sign(xp[DTH12]), _sign(xp[DTH23]), names)
+        return self.settle(xp, self._key(_sign(xp[DTH12]), _sign(xp[DTH23]), names))
+
+    def settle(self, x: np.ndarray, key: Hashable) -> Hashable:
+        """The stance ``key`` without the secondary unilateral contacts (all but the primary
+        one) with ``release_pulling`` that would have to pull at x: such a contact does not hold (after its impact
+        it separates at once, its normal velocity zero and its free normal acceleration
+        positive). The primary contact keeps the lift-off reading (a pulling start)."""
+        if not is_stance(key) or is_sliding(key):
+            return key
+        names = self._names(key)
+        if names == self.primary:
+            return key
+        F = self.contact_forces(x, key)
+        for k, name in enumerate(names):
+            pt = self._contact[name].point
+            if name != self.primary[0] and pt.unilateral and pt.release_pulling and \
+                    F[k][1] < 0.0:
+                rest = tuple(n for n in names if n != name)
+                s12, s23 = stance_signs(key)
+                return self.settle(x, self._key(s12, s23, rest)) if rest else FLIGHT
+        return key
 
     def _slips_at_impact(self, x: np.ndarray, contacts) -> bool:
         return self.slip is not None and (contacts or self.primary) == self.primary and \
