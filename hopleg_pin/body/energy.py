@@ -90,5 +90,5 @@ class Energy:
         if self._datum is not None:
             dE[XA] += self._mgz * self._datum[1]
         if self.springs_in_energy:
-            dE += self.springs.energy_gradient(x)
+            self.springs.add_energy_gradient(x, dE)
         return E, dE
