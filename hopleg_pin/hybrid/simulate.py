@@ -274,7 +274,11 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
             slip_distance=float(gnd.tangent @ (x_lo[:2] - e0.x_plus[:2])),
             heel_impacts=tuple(e.t - e0.t for e in run.events
                                if e.name == "touchdown_heel" and e0.t < e.t < e1.t),
-            heel_liftoffs=tuple(e.t - e0.t for e in run.events
-                                if e.name == "liftoff_heel" and e0.t < e.t < e1.t),
+            # a lift-off, or an impact after which the heel separates at once (it would
+            # have to pull): the heel leaves the ground at that instant
+            heel_liftoffs=tuple(e.t - e0.t for e in run.events if e0.t < e.t < e1.t and (
+                e.name == "liftoff_heel" or (e.name == "touchdown_heel" and not (
+                    is_stance(e.mode_after) and len(e.mode_after) > 3 and
+                    "heel" in e.mode_after[3])))),
             heel_time=float(sum(a.t_end - a.t_start for a in heel))))
     return out
