@@ -208,3 +208,23 @@ def test_passive_drop_every_mode_energy_and_heel_lift_off():
             a.mode[3] == ("toe", "heel") and a.t_end - a.t_start > 1e-3]
     assert held and all(min(s.contact_forces(y, a.mode)[1][1] for y in a.x) > -1e-6
                         for a in held)
+
+
+@pytest.mark.slow
+def test_orbit_case_B_with_heel_contact_cli():
+    """`hopleg orbit --case B --set contact.heel=true --json --check-fd`: converged, the heel's
+    impacts and lift-offs in the hop record, variational and FD multipliers agreeing, and
+    the ankle never below the ground (up to the integrator's tolerance)."""
+    import json
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-m", "hopleg_pin.cli", "orbit", "--case", "B",
+                        "--set", "contact.heel=true", "--json", "--check-fd"],
+                       capture_output=True, text=True, timeout=1200)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["converged"] is True and d["parameters"]["contact"]["heel"] is True
+    assert d["fd_multiplier_max_abs_diff"] <= 1e-5
+    assert d["min_ankle_height"] >= -1e-9
+    assert len(d["heel_impacts"]) >= 1 and len(d["heel_liftoffs"]) >= 1
+    assert all(0.0 < t < d["stance_time"] for t in d["heel_impacts"])

@@ -162,7 +162,7 @@ def test_orbit_on_a_slope_fd_monodromy_and_feasibility_above_the_plane():
     p = sloped(load_params().case("A"), 1.0)
     res = find_orbit(p, np.array(load_cache()["A"]["touchdown_state"]), check_fd=True)
     assert res.converged, res.message
-    assert res.fd_multiplier_max_abs_diff < 1e-4
+    assert res.fd_multiplier_max_abs_diff <= 1e-5
     assert not res.floquet.unmatched
     sym = next(t for t in res.floquet.trivial if t.reason == "symmetry")
     assert abs(sym.value - 1.0) < 1e-6
