@@ -77,6 +77,7 @@ class Hop:
     heel_impacts: tuple = ()       # s after the touchdown: the heel's touchdowns (impacts)
     heel_liftoffs: tuple = ()      # s after the touchdown: the heel's lift-offs
     heel_time: float = 0.0         # s the heel was on the ground
+    heel_impact_loss: float = 0.0  # J, kinetic energy the heel's impacts absorb
 
 
 HOP_KEYS = tuple(f.name for f in Hop.__dataclass_fields__.values())
@@ -280,5 +281,9 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
                 e.name == "liftoff_heel" or (e.name == "touchdown_heel" and not (
                     is_stance(e.mode_after) and len(e.mode_after) > 3 and
                     "heel" in e.mode_after[3])))),
-            heel_time=float(sum(a.t_end - a.t_start for a in heel))))
+            heel_time=float(sum(a.t_end - a.t_start for a in heel)),
+            heel_impact_loss=float(sum(
+                leg.kinetic_energy(e.x_minus[:6], e.x_minus[6:]) -
+                leg.kinetic_energy(e.x_plus[:6], e.x_plus[6:]) for e in run.events
+                if e.name == "touchdown_heel" and e0.t < e.t < e1.t))))
     return out

@@ -174,7 +174,8 @@ def orbit_indicators(h: Hop) -> dict:
                 effective_mass=h.effective_mass,
                 impact_slipped=h.impact_slipped, slip_time=h.slip_time,
                 slip_distance=h.slip_distance, heel_impacts=list(h.heel_impacts),
-                heel_liftoffs=list(h.heel_liftoffs), heel_time=h.heel_time)
+                heel_liftoffs=list(h.heel_liftoffs), heel_time=h.heel_time,
+                heel_impact_loss=h.heel_impact_loss)
 
 
 @dataclass(frozen=True)
