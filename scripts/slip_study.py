@@ -62,9 +62,10 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--hops", type=int, default=12)
     ap.add_argument("--out", default="docs/studies/slip_cases.json")
+    ap.add_argument("--cases", default="ABC")
     a = ap.parse_args()
     out = {}
-    for case in "ABC":
+    for case in a.cases:
         out[case] = dict(needed=needed(case),
                          below=[below(case, mu, a.hops) for mu in MUS])
         print(case, json.dumps(out[case]["needed"]), flush=True)

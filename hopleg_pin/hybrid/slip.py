@@ -137,12 +137,14 @@ class SlipModel:
 
     def after_stick(self, x: np.ndarray, key):
         """The mode when the sliding toe's tangential velocity reaches zero: the sticking
-        stance if its force is inside the cone, else sliding the other way."""
+        stance if its force is inside the cone, else sliding the other way. A pulling
+        contact force (F_n < 0, the pulling start right after an impact, which the lift-off
+        reading keeps on the ground) sticks: the cone bounds a pushing contact only."""
         s = self.system
         s12, s23 = stance_signs(key)
         stick = s._key(s12, s23, self.names)
         Ft, Fn = s.contact_forces(x, stick)[0]
-        if Fn > 0.0 and abs(Ft) <= self.mu * Fn:
+        if Fn <= 0.0 or abs(Ft) <= self.mu * Fn:
             return stick
         return self.key(s12, s23, -1 if Ft > 0 else 1)
 
