@@ -16,8 +16,9 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import brentq
 
+from ..errors import InputError
 from ..params import Params, load_params
-from .coords import C_PIN, GAMMA_Q, NQ, T_INV, T_PIN, from_pin, to_pin  # noqa: F401 (re-export)
+from .coords import C_PIN, GAMMA_Q, T_INV, T_PIN, from_pin, to_pin  # noqa: F401 (re-export)
 from .energy import Energy
 from .foot import add_heel_frame, ground_of
 from .momentum import TiptoeMomentum
@@ -57,11 +58,11 @@ class Leg:
     def _check_structure(self) -> None:
         names = tuple(self.model.names[1:])
         if names != JOINT_NAMES or self.model.nq != 6 or self.model.nv != 6:
-            raise ValueError(f"urdf: joints are {names} (nq={self.model.nq}); allowed: the "
+            raise InputError(f"urdf: joints are {names} (nq={self.model.nq}); allowed: the "
                              f"chain {JOINT_NAMES} of 1-DoF joints (see body/urdf.py)")
         for n in POINT_FRAMES:
             if not self.model.existFrame(n):
-                raise ValueError(f"urdf: frame {n!r} missing; allowed: a URDF with frames "
+                raise InputError(f"urdf: frame {n!r} missing; allowed: a URDF with frames "
                                  f"{POINT_FRAMES}")
 
     # ---------------------------------------------------------------- coordinate maps
@@ -95,9 +96,9 @@ class Leg:
         return self.springs.energy(q)
 
     def potential_energy(self, q: np.ndarray) -> float:
-        """U: gravity, plus the springs unless the reading leaves them out [J]."""
-        u = self.gravity_energy(q)
-        return u + self.spring_energy(q) if self.springs_in_energy else u
+        """U: gravity, plus the springs unless the reading leaves them out [J] (E at rest,
+        from the one energy of body/energy.py)."""
+        return self.energy_model.value(np.concatenate([q, np.zeros(6)]))
 
     def kinetic_energy(self, q: np.ndarray, v: np.ndarray) -> float:
         """T = 1/2 v^T H v, the wheel's spin included [J]."""
@@ -172,7 +173,7 @@ class Leg:
         vals = np.array([dx(t) for t in grid])
         idx = np.nonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))[0]
         if idx.size == 0:
-            raise ValueError("standing_configuration: no foot angle puts G above A")
+            raise InputError("standing_configuration: no foot angle puts G above A")
         i = idx[np.argmin(np.abs(grid[idx]))]
         th1 = brentq(dx, grid[i], grid[i + 1], xtol=1e-14)
         return np.array([0.0, 0.0, th1, self.alpha12, self.alpha23, 0.0])

@@ -71,12 +71,12 @@ class GroundController:
             s = self._signs[mode] = self.law_signs(mode[1], mode[2])
         return s
 
-    def values(self, x: np.ndarray, mode, qp=None, vp=None,
-               E: float | None = None) -> tuple[float, float, float]:
+    def values(self, x: np.ndarray, mode, qp=None, vp=None, E: float | None = None,
+               xl: list | None = None) -> tuple[float, float, float]:
         """(M_B, M_C, M_D) in the stance mode ``mode`` at x [N m] (``E``: the energy at x,
-        if the caller has it)."""
+        ``xl``: x.tolist(), if the caller has them)."""
         if E is None:
-            E = self.energy.value(x, qp, vp)
+            E = self.energy.value(x, qp, vp, xl)
         s12, s23 = self._mode_signs(mode)
         a = -self.PE * (E - self.E0)
         th, thd = self.wheel_angle(x, qp, vp)
@@ -86,14 +86,19 @@ class GroundController:
         """Control torques in the stance mode ``mode`` at x, Pinocchio joint order [N m]."""
         return np.array([0.0, 0.0, 0.0, *self.values(x, mode, qp, vp)])
 
-    def torques_jacobian(self, x: np.ndarray, mode, qp=None,
-                         vp=None) -> tuple[np.ndarray, np.ndarray]:
-        """(torques, d torques / dx (6 x 12)). The matrix is this controller's workspace
-        (valid until its next call; copy it to keep it)."""
+    def values_jacobian(self, x: np.ndarray, mode, qp=None, vp=None, xl=None):
+        """((M_B, M_C, M_D), d torques / dx (6 x 12)); the matrix is this controller's
+        workspace (valid until its next call; copy it to keep it)."""
         E, dE = self.energy.value_and_gradient(x, qp, vp)
         s12, s23 = self._mode_signs(mode)
         J = self._J
         PE = self.PE
         np.multiply(dE, -PE * s12, out=J[ANKLE])   # s = 0 (stuck or not acting): a zero row
         np.multiply(dE, -PE * s23, out=J[KNEE])
-        return np.array([0.0, 0.0, 0.0, *self.values(x, mode, qp, vp, E)]), J
+        return self.values(x, mode, qp, vp, E), J
+
+    def torques_jacobian(self, x: np.ndarray, mode, qp=None,
+                         vp=None) -> tuple[np.ndarray, np.ndarray]:
+        """(torques, d torques / dx (6 x 12)); the matrix as in :meth:`values_jacobian`."""
+        law, J = self.values_jacobian(x, mode, qp, vp)
+        return np.array([0.0, 0.0, 0.0, *law]), J
