@@ -325,6 +325,8 @@ def test_get_path_reads_what_replace_path_writes():
         if path.startswith("body."):
             continue    # mass fractions must keep adding up to 1: checked below
         new = v * 0.99 if v else 0.001    # inside every field's bounds
+        if v == float("inf"):
+            new = 1.0                     # contact.friction: inf (no slip) by default
         p2 = replace_path(p, path, new)
         assert p2 != p and get_path(p2, path) == pytest.approx(new, rel=1e-14), path
         assert replace_path(p2, path, v) == p, path
