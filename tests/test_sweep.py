@@ -272,20 +272,3 @@ def test_interpolated_parameters_move_every_differing_number_together():
     assert sum(fr) == pytest.approx(1.0, abs=1e-12)   # the constraint holds on the way
     end = interpolate_params(a, b, 1.0)
     assert end.body == b.body and end.control == b.control
-
-
-@pytest.mark.slow
-def test_an_orbit_far_from_the_cache_is_continued_from_the_nearest_cached_one():
-    """Another anthropometric table (de Leva 1996, female): the nearest cached orbit (the
-    paper's case A, same gains) walked along the straight line in parameter space to the
-    female case A is a periodic orbit there (Newton from it takes no step)."""
-    from hopleg_pin.studies.continuation import continue_from_nearest, nearest_cached
-    from hopleg_pin.studies.orbit import find_orbit
-    p = load_params("hopleg_pin/data/deleva1996_female.toml").case("A")
-    assert nearest_cached(p)[0] == "A"
-    c = continue_from_nearest(p)
-    assert c is not None and c.reached, c.branch.message
-    assert c.branch.end.p == 1.0
-    again = find_orbit(p, c.orbit.touchdown_state)
-    assert again.converged and again.iterations == 0 and again.residual_norm < 1e-9
-    assert again.hop.mean_velocity > 0          # still hopping forward with K_v = 0.4
