@@ -1,20 +1,23 @@
 #!/usr/bin/env python
-"""Cases A, B and C under each reading of the paper, one switch at a time from the default.
+"""The paper-agreement score (``hopleg paper-check``) under each reading of the paper, one
+switch at a time from the default.
 
     python scripts/readings_table.py [--out docs/readings.json] [--routes simulate ppi]
-                                     [--cases A B C] [--only NAME ...]
+                                     [--only NAME ...] [--no-points]
 
-For every reading and case: the first orbit (``first_orbit`` with the given routes; by
-default only the simulation route, since the P_Pi route takes minutes per case; a case the
-routes miss is continued in K_v from the same reading's case B), its stability, the finite-difference check and the indicators. Results are written to the JSON
-file after every orbit (``.part`` then renamed); a second run skips what is there, so an
-interrupted run resumes. The Markdown table goes to stdout, progress to stderr.
+For every reading: ``paper_check`` with the reading's switches (cases A, B and C, B's E0
+branch and the K_v sweep at E0 = 500 J). A case is started from its touchdown state stored
+in the JSON file by an earlier run (or in the orbit cache for exactly these parameters),
+else found by the given routes (default: only the simulation route, since the P_Pi route
+takes minutes per case), else continued in K_v from the same reading's B. Results are
+written to the JSON file after every reading (``.part`` then renamed); a second run skips
+the readings already scored, so an interrupted run resumes. The Markdown tables go to
+stdout, progress to stderr.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import sys
@@ -29,8 +32,9 @@ from hopleg_pin.studies.cache import load_cache, params_digest
 from hopleg_pin.studies.homotopy import (KV_ROUTE, PPI_ROUTE, SIM_ROUTE, first_orbit,
                                          homotopy_orbit)
 from hopleg_pin.studies.orbit import find_orbit
+from hopleg_pin.studies.paper_check import CLAIMS, paper_check
 
-#: name -> the one switch it makes from the default readings
+#: name -> the switches it makes from the default readings
 READINGS = {
     "default": {},
     "pi_a_wheel_spin = true": {"readings.pi_a_wheel_spin": True},
@@ -48,91 +52,117 @@ READINGS = {
 ROUTES = {"simulate": SIM_ROUTE, "ppi": PPI_ROUTE}
 
 
-def params_for(reading: str, case: str):
-    p = load_params().case(case)
+def params_for(reading: str):
+    p = load_params()
     for path, value in READINGS[reading].items():
         p = replace_path(p, path, value)
     return p
 
 
-def one(reading: str, case: str, routes, say, b_orbit=None) -> dict:
-    p = params_for(reading, case)
+def stored_guess(results: dict, reading: str, case: str):
+    """A touchdown state of this reading and case from an earlier run (this format or the
+    one before the score: ``"reading/case"`` entries)."""
+    r = results.get(reading, {}).get("cases", {}).get(case, {})
+    old = results.get(f"{reading}/{case}", {})
+    g = r.get("touchdown_state") or old.get("touchdown_state")
+    return None if g is None else np.array(g)
+
+
+def make_finder(results: dict, reading: str, routes, say):
+    def finder(p, case, b_orbit):
+        cached = [e for e in load_cache().values() if e["params_digest"] == params_digest(p)]
+        g = stored_guess(results, reading, case)
+        if g is None and cached:
+            g = np.array(cached[0]["touchdown_state"])
+        if g is not None:
+            res = find_orbit(p, g)
+            if res.converged:
+                return res, "stored guess"
+            say(f"  {case}: Newton from the stored guess: {res.status}")
+        h = first_orbit(p, routes=routes)
+        if h.status == "converged" and h.orbit is not None and h.orbit.converged:
+            return find_orbit(p, h.orbit.touchdown_state), "+".join(r.name for r in routes)
+        why = f"{h.status}" + (f" ({h.message[:120]})" if h.message else "")
+        if b_orbit is not None:
+            kv = homotopy_orbit(p, route=KV_ROUTE, guess=b_orbit.touchdown_state)
+            if kv.status == "converged" and kv.orbit is not None and kv.orbit.converged:
+                return find_orbit(p, kv.orbit.touchdown_state), "K_v from B"
+            why += f"; K_v from B: {kv.status}"
+        return None, f"not found: {why}"
+    return finder
+
+
+def case_row(c) -> dict:
+    o = c.orbit
+    if o is None:
+        return dict(converged=False, route=c.route)
+    h = o.hop
+    return dict(converged=True, route=c.route, stable=bool(o.stable),
+                spectral_radius=o.spectral_radius, v=h.mean_velocity,
+                flight_fraction=h.flight_fraction, period=h.period,
+                theta_r_range_deg=math.degrees(h.theta_r_max - h.theta_r_min),
+                theta_r_mean=0.5 * (h.theta_r_max + h.theta_r_min),
+                min_ankle_height=h.min_ankle_height, cmske_ratio=h.cmske_ratio,
+                energy=h.energy_before_impact,
+                touchdown_state=[float(x) for x in o.touchdown_state])
+
+
+def one(results: dict, reading: str, routes, points: bool, say) -> dict:
     t0 = time.perf_counter()
-    # a cached orbit for exactly these parameters (e.g. B_spin) is a valid start
-    cached = [e for e in load_cache().values() if e["params_digest"] == params_digest(p)]
-    if cached:
-        res = find_orbit(p, np.array(cached[0]["touchdown_state"]), check_fd=True)
-        how = "cached guess"
-        status = res.status
-    else:
-        h = first_orbit(p, routes=routes, progress=say)
-        how = "+".join(r.name for r in routes)
-        if h.status != "converged" and b_orbit is not None:
-            # the same reading's case B orbit, continued in K_v to this case
-            kv = homotopy_orbit(p, route=KV_ROUTE, guess=np.array(b_orbit), progress=say)
-            if kv.status == "converged":
-                h, how = kv, "K_v from B"
-            else:
-                h = dataclasses.replace(h, message=f"{h.message}; K_v from B: {kv.status}")
-        res = h.orbit
-        status = h.status if h.status != "converged" else res.status
-        if h.status == "converged":
-            res = find_orbit(p, res.touchdown_state, check_fd=True)
-        else:
-            return dict(status=status, converged=False, message=h.message, how=how,
-                        seconds=time.perf_counter() - t0)
-    out = dict(status=status, converged=bool(res.converged), how=how,
-               seconds=time.perf_counter() - t0)
-    if res.converged:
-        hop = res.hop
-        out.update(stable=bool(res.stable), spectral_radius=res.spectral_radius,
-                   leading=[[z.real, z.imag] for z in res.floquet.nontrivial[:2]],
-                   fd_diff=res.fd_multiplier_max_abs_diff, v=hop.mean_velocity,
-                   flight_fraction=hop.flight_fraction, period=hop.period,
-                   theta_r_range_deg=math.degrees(hop.theta_r_max - hop.theta_r_min),
-                   theta_r_mean=0.5 * (hop.theta_r_max + hop.theta_r_min),
-                   min_ankle_height=hop.min_ankle_height, cmske_ratio=hop.cmske_ratio,
-                   energy=hop.energy_before_impact,
-                   touchdown_state=[float(x) for x in res.touchdown_state])
-    return out
+    sc = paper_check(params_for(reading), finder=make_finder(results, reading, routes, say),
+                     points=points, progress=lambda m: say("  " + m))
+    return dict(passed_count=sc.passed_count, total=sc.total,
+                claims=[c.as_dict() for c in sc.claims],
+                cases={k: case_row(c) for k, c in sc.evidence.cases.items()},
+                points=points, seconds=time.perf_counter() - t0)
 
 
-def table(results: dict, cases) -> str:
-    head = ("| reading | case | converged | stable | spectral radius | v (m/s) | t_F/t_per "
-            "| theta_r range | min z_B | T_c/T | E at touchdown | fd check |")
-    lines = [head, "|" + "---|" * 12]
-    for reading in READINGS:
-        for case in cases:
-            r = results.get(f"{reading}/{case}")
-            if r is None:
-                continue
-            if not r["converged"]:
-                msg = r.get("message", "").replace("|", "/")
-                lines.append(f"| `{reading}` | {case} | no: {r['status']} ({msg[:160]}) "
-                             "| | | | | | | | | |")
-                continue
-            lines.append(
-                f"| `{reading}` | {case} | yes | {'**yes**' if r['stable'] else 'no'} "
-                f"| {r['spectral_radius']:.3f} | {r['v']:+.2f} | {r['flight_fraction']:.3f} "
-                f"| {r['theta_r_range_deg']:.1f} deg | {100 * r['min_ankle_height']:+.1f} cm "
-                f"| {100 * r['cmske_ratio']:.2f} % | {r['energy']:.0f} J | {r['fd_diff']:.1e} |")
+def score_table(results: dict) -> str:
+    """Claims (rows) against readings (columns): pass / fail / n/a."""
+    names = [r for r in READINGS if r in results and "claims" in results[r]]
+    head = "| claim | " + " | ".join(f"`{n}`" for n in names) + " |"
+    lines = [head, "|---|" + "---|" * len(names)]
+    for k, c in enumerate(CLAIMS):
+        cells = []
+        for n in names:
+            r = results[n]["claims"][k]
+            cells.append("**pass**" if r["passed"] else
+                         ("n/a" if r["status"] == "not measured" else "fail"))
+        lines.append(f"| `{c.id}` | " + " | ".join(cells) + " |")
+    lines.append("| **passed** | " + " | ".join(
+        f"**{results[n]['passed_count']}/{results[n]['total']}**" for n in names) + " |")
     return "\n".join(lines)
 
 
-def _retry_from_b(results: dict, reading: str, case: str) -> bool:
-    """A failed A or C not yet tried from its reading's converged B."""
-    r, b = results[f"{reading}/{case}"], results.get(f"{reading}/B", {})
-    return (case != "B" and not r["converged"] and bool(b.get("converged"))
-            and "K_v from B" not in r.get("message", ""))
+def case_table(results: dict) -> str:
+    head = ("| reading | case | found by | stable | spectral radius | v (m/s) | t_F/t_per "
+            "| theta_r range | min z_B | T_c/T | E at touchdown |")
+    lines = [head, "|" + "---|" * 11]
+    for reading in READINGS:
+        for case in "ABC":
+            r = results.get(reading, {}).get("cases", {}).get(case)
+            if r is None:
+                continue
+            if not r["converged"]:
+                lines.append(f"| `{reading}` | {case} | {r['route'].replace('|', '/')[:160]} "
+                             "| | | | | | | | |")
+                continue
+            lines.append(
+                f"| `{reading}` | {case} | {r['route']} | {'**yes**' if r['stable'] else 'no'} "
+                f"| {r['spectral_radius']:.3f} | {r['v']:+.2f} | {r['flight_fraction']:.3f} "
+                f"| {r['theta_r_range_deg']:.1f} deg | {100 * r['min_ankle_height']:+.1f} cm "
+                f"| {100 * r['cmske_ratio']:.2f} % | {r['energy']:.0f} J |")
+    return "\n".join(lines)
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", type=Path, default=Path("docs/readings.json"))
     ap.add_argument("--routes", nargs="+", default=["simulate"], choices=sorted(ROUTES))
-    ap.add_argument("--cases", nargs="+", default=["A", "B", "C"], choices=["A", "B", "C"])
     ap.add_argument("--only", nargs="+", metavar="NAME", choices=sorted(READINGS),
                     help="only these readings (names as in the table)")
+    ap.add_argument("--no-points", action="store_true",
+                    help="only A, B, C (the E0/K_v claims are then not measured)")
     args = ap.parse_args()
     results = json.loads(args.out.read_text()) if args.out.exists() else {}
     routes = [ROUTES[r] for r in args.routes]
@@ -141,22 +171,22 @@ def main() -> int:
     def say(msg):
         print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", file=sys.stderr, flush=True)
 
-    # B first: a case the routes miss is then continued in K_v from its reading's B
-    order = sorted(args.cases, key=lambda c: c != "B")
-    todo = [(r, c) for r in (args.only or READINGS) for c in order
-            if f"{r}/{c}" not in results or _retry_from_b(results, r, c)]
-    for k, (reading, case) in enumerate(todo, 1):
-        say(f"({k}/{len(todo)}) {reading}, case {case}")
-        b = results.get(f"{reading}/B", {})
-        results[f"{reading}/{case}"] = one(reading, case, routes, lambda m: None,
-                                           b.get("touchdown_state") if case != "B" else None)
-        r = results[f"{reading}/{case}"]
-        say(f"  -> {r['status']}" + (f", spectral radius {r['spectral_radius']:.3f}, "
-                                     f"v {r['v']:+.2f}" if r["converged"] else ""))
+    todo = [r for r in (args.only or READINGS) if "claims" not in results.get(r, {})
+            or (results[r].get("points") is False and not args.no_points)]
+    for k, reading in enumerate(todo, 1):
+        say(f"({k}/{len(todo)}) {reading}")
+        results[reading] = one(results, reading, routes, not args.no_points, say)
+        # the per-case entries of the format before the score are superseded
+        for case in "ABC":
+            results.pop(f"{reading}/{case}", None)
+        r = results[reading]
+        say(f"  -> passed {r['passed_count']}/{r['total']} ({r['seconds']:.0f} s)")
         tmp = args.out.with_name(args.out.name + ".part")
         tmp.write_text(json.dumps(results, indent=1) + "\n")
         tmp.replace(args.out)
-    print(table(results, args.cases))
+    print(score_table(results))
+    print()
+    print(case_table(results))
     return 0
 
 

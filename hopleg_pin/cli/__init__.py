@@ -17,7 +17,7 @@ from ..errors import InputError
 __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: sub-command modules of this package, in the order ``hopleg --help`` lists them
-COMMANDS = ("info", "urdf", "simulate", "orbit", "sweep", "map", "view")
+COMMANDS = ("info", "urdf", "simulate", "orbit", "sweep", "map", "view", "paper_check")
 
 _DESCRIPTION = ("hopleg: dynamics, stability and control of a hopping segmented leg with "
                 "inelastic foot impact (Zelei et al., Nonlinear Dynamics 2019), on Pinocchio.")
