@@ -44,8 +44,10 @@ E0_PROBE_STEP, E0_PROBE_END = 10.0, 400.0
 E0_NARROW, KV_STEP, KV_WINDOW = 500.0, 0.025, 0.4
 #: the E0 window of the apex-linearity claim (E0 > U_s, off the corner at U_s) [J]
 APEX_WINDOW = (600.0, 1000.0)
-#: Newton iterations of a walk step (a step that needs more ends the walk)
-WALK_MAX_ITER = 8
+#: residual evaluations (periods) a walk step may take: a step that needs more ends the
+#: walk (a converging step takes 2-5; without a budget a failing one takes ~50 with the
+#: line searches and the finite-difference fallback of newton_solve)
+WALK_MAX_EVALS = 10
 
 
 # ---------------------------------------------------------------------------------- evidence
@@ -100,9 +102,11 @@ def walk(p: Params, path: str, state: np.ndarray, step: float, end: float, *,
          while_stable: bool = False) -> tuple[WalkPoint, ...]:
     """Walk the orbit of ``p`` (converged at ``state``) in ``path`` by ``step`` toward
     ``end`` (natural continuation with a secant predictor), stopping at the first point
-    Newton does not converge in WALK_MAX_ITER iterations (or, ``while_stable``, at the first
-    unstable one, which is kept)."""
+    Newton does not converge within WALK_MAX_EVALS periods (or, ``while_stable``, at the
+    first unstable one, which is kept)."""
+    from ..analysis import ShootingStatus, newton_solve
     from .continuation import get_path
+    from .orbit import SCALE, unknowns_of
     v0 = get_path(p, path)
     out: list[WalkPoint] = []
     states = [np.asarray(state, dtype=float)]
@@ -110,8 +114,18 @@ def walk(p: Params, path: str, state: np.ndarray, step: float, end: float, *,
     while (end - (v0 + k * step)) * np.sign(step) >= -1e-9:
         value = v0 + k * step
         g = states[-1] if len(states) < 2 else 2 * states[-1] - states[-2]
+        pv = replace_path(p, path, value)
+        prob, used = OrbitProblem(pv), [0]
+
+        def residual(u, prob=prob, used=used):
+            used[0] += 1
+            return prob.residual(u) if used[0] <= WALK_MAX_EVALS else None
         try:
-            res = find_orbit(replace_path(p, path, value), g, max_iter=WALK_MAX_ITER)
+            sol = newton_solve(residual, unknowns_of(g), jacobian=prob.jacobian, scale=SCALE,
+                               tol=1e-9, max_iter=WALK_MAX_EVALS)
+            if sol.status != ShootingStatus.CONVERGED:
+                break
+            res = find_orbit(pv, sol.u)
         except (ArithmeticError, RuntimeError, np.linalg.LinAlgError):
             break
         if not res.converged:
