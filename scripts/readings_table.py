@@ -117,6 +117,18 @@ def one(results: dict, reading: str, routes, points: bool, say) -> dict:
                 points=points, seconds=time.perf_counter() - t0)
 
 
+def detail_table(entry: dict, name: str) -> str:
+    """One reading's claims as ``hopleg paper-check`` prints them."""
+    lines = [f"Reading `{name}` ({entry['passed_count']} of {entry['total']} claims pass):", "",
+             "| id | claim | paper | ours | rule | pass |", "|---|---|---|---|---|---|"]
+    for c in entry["claims"]:
+        mark = "**pass**" if c["passed"] else ("n/a" if c["status"] == "not measured"
+                                               else "fail")
+        lines.append(f"| `{c['id']}` | {c['claim']} ({c['source']}) | {c['paper']} | "
+                     f"{c['ours']} | {c['rule']} | {mark} |")
+    return "\n".join(lines)
+
+
 def score_table(results: dict) -> str:
     """Claims (rows) against readings (columns): pass / fail / n/a."""
     names = [r for r in READINGS if r in results and "claims" in results[r]]
@@ -163,6 +175,11 @@ def main() -> int:
                     help="only these readings (names as in the table)")
     ap.add_argument("--no-points", action="store_true",
                     help="only A, B, C (the E0/K_v claims are then not measured)")
+    ap.add_argument("--doc", type=Path, metavar="MD",
+                    help="also write the tables into this Markdown file, between the lines "
+                         f"{BEGIN!r} and {END!r}")
+    ap.add_argument("--tables-only", action="store_true",
+                    help="compute nothing: print (and --doc) the tables of the JSON file")
     args = ap.parse_args()
     results = json.loads(args.out.read_text()) if args.out.exists() else {}
     routes = [ROUTES[r] for r in args.routes]
@@ -171,8 +188,9 @@ def main() -> int:
     def say(msg):
         print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", file=sys.stderr, flush=True)
 
-    todo = [r for r in (args.only or READINGS) if "claims" not in results.get(r, {})
-            or (results[r].get("points") is False and not args.no_points)]
+    todo = [] if args.tables_only else [
+        r for r in (args.only or READINGS) if "claims" not in results.get(r, {})
+        or (results[r].get("points") is False and not args.no_points)]
     for k, reading in enumerate(todo, 1):
         say(f"({k}/{len(todo)}) {reading}")
         results[reading] = one(results, reading, routes, not args.no_points, say)
@@ -184,10 +202,28 @@ def main() -> int:
         tmp = args.out.with_name(args.out.name + ".part")
         tmp.write_text(json.dumps(results, indent=1) + "\n")
         tmp.replace(args.out)
-    print(score_table(results))
-    print()
-    print(case_table(results))
+    text = score_table(results) + "\n\n" + case_table(results)
+    if "claims" in results.get("default", {}):
+        text = detail_table(results["default"], "default") + "\n\n" + text
+    print(text)
+    if args.doc is not None:
+        update_doc(args.doc, text)
     return 0
+
+
+BEGIN, END = "<!-- readings-table: begin -->", "<!-- readings-table: end -->"
+
+
+def update_doc(path: Path, text: str) -> None:
+    """Replace what stands between the BEGIN and END lines of ``path`` by ``text``."""
+    doc = path.read_text()
+    if BEGIN not in doc or END not in doc:
+        raise SystemExit(f"--doc: {path} has no {BEGIN!r} ... {END!r} lines")
+    head, rest = doc.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(f"{head}{BEGIN}\n{text}\n{END}{tail}")
+    tmp.replace(path)
 
 
 if __name__ == "__main__":

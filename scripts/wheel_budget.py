@@ -55,6 +55,10 @@ def main() -> int:
         LG.append(hg.angular[1])
         com.append(sysm.data.com[0][[0, 2]].copy())
     LG, com = np.array(LG), np.array(com)
+    c = p.control
+    pi_a = np.array([sysm.flight_signals(x[:6].tolist(), x[6:].tolist()).Pi_A
+                     for x in X[fl_mask]])
+    x_delta = c.P_Pi * pi_a - c.Kv
     tilt = np.degrees(np.arctan2(com[:, 0] - tr.q[:, 0], com[:, 1] - tr.q[:, 1]))
 
     def rng(mask):
@@ -81,6 +85,10 @@ def main() -> int:
     print(f"  thigh direction in flight: range {np.ptp(th3[fl_mask]):.1f} deg; the wheel "
           f"turns {rng(fl_mask) / max(np.ptp(th3[fl_mask]), 1e-9):.2f} deg per deg of thigh")
     lg = LG[fl_mask]
+    print(f"  Pi_A in flight {pi_a.min():+.1f} ... {pi_a.max():+.1f} kg m^2/s: the foot-"
+          f"placement offset x_Delta = P_Pi Pi_A - K_v (6) sweeps {x_delta.min():+.3f} ... "
+          f"{x_delta.max():+.3f} m (at lift-off {x_delta[0]:+.3f}, at touchdown "
+          f"{x_delta[-1]:+.3f})")
     print(f"  L_G in flight {lg.mean():+.3f} kg m^2/s (spread {np.ptp(lg):.1e}); wheel's "
           f"share J_r thr' from {Jr * thrd[i_lo]:+.3f} to {Jr * thrd[-1]:+.3f}")
     print(f"  tiptoe-CoM tilt: lift-off {tilt[i_lo]:+.1f} deg, touchdown {tilt[0]:+.1f} deg, "
