@@ -79,15 +79,15 @@ def make_finder(results: dict, reading: str, routes, say):
             if res.converged:
                 return res, "stored guess"
             say(f"  {case}: Newton from the stored guess: {res.status}")
-        h = first_orbit(p, routes=routes)
-        if h.status == "converged" and h.orbit is not None and h.orbit.converged:
+        h = first_orbit(p, routes=routes, from_nearest=False)
+        if h.converged and h.orbit is not None and h.orbit.converged:
             return find_orbit(p, h.orbit.touchdown_state), "+".join(r.name for r in routes)
-        why = f"{h.status}" + (f" ({h.message[:120]})" if h.message else "")
+        why = h.describe() + (f" ({h.message[:120]})" if h.message else "")
         if b_orbit is not None:
             kv = homotopy_orbit(p, route=KV_ROUTE, guess=b_orbit.touchdown_state)
-            if kv.status == "converged" and kv.orbit is not None and kv.orbit.converged:
+            if kv.converged and kv.orbit is not None and kv.orbit.converged:
                 return find_orbit(p, kv.orbit.touchdown_state), "K_v from B"
-            why += f"; K_v from B: {kv.status}"
+            why += f"; K_v from B: {kv.describe()}"
         return None, f"not found: {why}"
     return finder
 

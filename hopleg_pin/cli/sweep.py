@@ -7,6 +7,7 @@ import math
 
 from .common import (CliError, add_common, interrupted, jsonable, out_dir, params_from_args,
                      say)
+from .workers import ProgressBar, add_worker_options, runner_from_args, simulation_progress
 
 __all__ = ["add_parser", "run", "check_range", "start_state"]
 
@@ -16,7 +17,8 @@ def add_parser(sub) -> None:
                                       "velocity and indicators at each point")
     add_common(sp)
     sp.add_argument("--param", required=True, metavar="PATH",
-                    help="dotted parameter path, e.g. control.Kv or control.E0 (SI units)")
+                    help="dotted parameter path, e.g. control.Kv or control.E0 (SI units; "
+                         "angles as *_deg in degrees, e.g. springs.alpha12_deg)")
     sp.add_argument("--from", dest="lo", type=float, required=True, metavar="LO",
                     help="lower end of the range (the case's own value must be inside)")
     sp.add_argument("--to", dest="hi", type=float, required=True, metavar="HI",
@@ -25,18 +27,17 @@ def add_parser(sub) -> None:
     sp.add_argument("--out", metavar="DIR",
                     help="write points.csv (one row per orbit, as found), sweep.json and "
                          "result.json here; rerunning the same sweep into DIR resumes it")
+    add_worker_options(sp)
     sp.set_defaults(func=run)
 
 
 def check_range(p, opt: str, path: str, lo: float, hi: float, step: float,
                 names=("--from", "--to", "--step")) -> None:
-    from ..params import replace_path
-    from ..studies.continuation import get_path
+    from ..params import ParameterError, get_path, replace_path
     try:
         v0 = get_path(p, path)
-    except AttributeError:
-        raise CliError(f"{opt}: {path!r} is not a parameter path; allowed: a dotted "
-                       f"path such as control.Kv or control.E0") from None
+    except ParameterError as e:
+        raise CliError(f"{opt}: {e}") from None
     for name, v in zip(names, (lo, hi, step)):
         if not math.isfinite(v):
             raise CliError(f"{name}: got {v}; allowed: a finite number")
@@ -54,41 +55,47 @@ def check_range(p, opt: str, path: str, lo: float, hi: float, step: float,
 def start_state(p, case):
     """The touchdown state of the orbit at ``p`` (the one start policy of the commands)."""
     from ..studies.start import start_orbit
-    st = start_orbit(p, case, analyse=False, progress=say)
+    with simulation_progress():          # a bar of hops if the start is simulated
+        st = start_orbit(p, case, analyse=False, progress=say)
     if not st.converged:
         raise CliError(f"no orbit at the start parameters ({st.message})")
     return st.orbit.touchdown_state
 
 
 def run(args) -> int:
-    from ..studies.sweep import PointStore, sweep
+    from ..studies.parallel import parallel_sweep
+    from ..studies.sweep import SweepStatus
 
     p = params_from_args(args)
     check_range(p, "--param", args.param, args.lo, args.hi, args.step)
-    out = out_dir(args.out)
-    store = PointStore(out, p, args.param, args.lo, args.hi, args.step) if out else None
-    guess = start_state(p, args.case)
+    runner = runner_from_args(args, max_workers=2)   # the two directions: two tasks
+    out = None
     try:
-        res = sweep(p, args.param, args.lo, args.hi, args.step, guess, store=store,
-                    progress=say)
+        with runner:
+            out = out_dir(args.out)
+            guess = start_state(p, args.case)
+            with ProgressBar("sweep") as bar:
+                res = parallel_sweep(p, args.param, args.lo, args.hi, args.step, guess,
+                                     runner=runner, out=out, counts=bar)
     except KeyboardInterrupt:
         return interrupted("sweep", out, "the points")
-    if store is not None:
-        store.write_result(res, p)
     if args.json:
         d = dict(res.summary(), points=[pt.row() for pt in res.points])
         print(json.dumps(jsonable(d), indent=2))
     else:
         _print_table(res)
-    return 0 if res.status == "completed" else 1
+    return 0 if res.status is SweepStatus.COMPLETED else 1
 
 
 def _print_table(res) -> None:
-    print(f"{res.path:>12s} stable  radius     v(m/s)  tF/tper  Tc/T(%)  xA-xG(m)  "
-          f"zB_min(cm)  apex(m)")
+    from ..analysis import PointKind
+    print(f"{res.path:>12s}  stable  radius     v(m/s)  tF/tper  Tc/T(%)  xA-xG(m)  "
+          f"zB_min(cm)  apex(m)   (* a point the walk made between grid values)")
     for pt in res.points:
         i = pt.indicators
-        print(f"{pt.value:12.5g} {'yes' if pt.stable else 'no ':>6s} {pt.spectral_radius:7.4f} "
+        mark = "*" if pt.kind is PointKind.EXTRA else " "
+        print(f"{pt.value:12.5g}{mark} {'yes' if pt.stable else 'no ':>6s} "
+              f"{pt.spectral_radius:7.4f} "
               f"{i['mean_velocity']:+9.3f} {i['flight_fraction']:8.3f} "
               f"{100 * i['cmske_ratio']:8.2f} {i['toe_ahead_of_com']:+9.3f} "
               f"{100 * i['min_ankle_height']:+11.2f} {i['apex_height']:8.3f}")
@@ -98,5 +105,16 @@ def _print_table(res) -> None:
     print(f"stability boundaries (radius = 1): {[round(v, 5) for v in s['stability_boundaries']]}")
     print(f"zero mean velocity at: {[round(v, 5) for v in s['zero_velocity']]}; "
           f"min z_B = 0 at: {[round(v, 5) for v in s['feasibility_boundaries']]}")
+    for b in s["bifurcations"]:
+        ang = f", angle {b['angle_deg']:.3f} deg" if "angle_deg" in b else ""
+        print(f"bifurcation: {b['type']} at {res.path} = {b['value']:.7f} ({b['direction']}"
+              f"{ang}{'' if b['located'] else ', not located to 1e-6'})")
+    prof = s["profile"]
+    if prof.get("points"):
+        print(f"per point: {prof['seconds_per_point']:.2f} s, "
+              f"{prof['iterations_per_point']:.2f} corrector iterations, "
+              f"{prof['variational_periods_per_point']:.2f} variational and "
+              f"{prof['plain_periods_per_point']:.2f} plain periods; "
+              f"{prof['failed_steps']} failed steps")
     for k, v in s["ends"].items():
         print(f"{k}: {v}")

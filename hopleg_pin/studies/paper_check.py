@@ -172,9 +172,9 @@ def default_finder(p: Params, case: str, b_orbit: OrbitResult | None):
     if b_orbit is None:
         return None, f"not found ({st.detail or st.status.value})"
     kv = homotopy_orbit(p, route=KV_ROUTE, guess=b_orbit.touchdown_state)
-    if kv.status == "converged" and kv.orbit is not None and kv.orbit.converged:
+    if kv.converged and kv.orbit is not None and kv.orbit.converged:
         return find_orbit(p, kv.orbit.touchdown_state), "K_v from B"
-    return None, f"not found ({st.detail or st.status.value}; K_v from B: {kv.status})"
+    return None, f"not found ({st.detail or st.status.value}; K_v from B: {kv.describe()})"
 
 
 def gather(params: Params, *, finder: Finder = default_finder, points: bool = True,
@@ -201,9 +201,11 @@ def gather(params: Params, *, finder: Finder = default_finder, points: bool = Tr
         pb = params.case("B")
         e0 = pb.control.E0
         e0_branch = sweep(pb, "control.E0", min(E0_LOW, e0), max(APEX_WINDOW[1], e0), E0_STEP,
-                          b.orbit.touchdown_state, max_halvings=3,
+                          b.orbit.touchdown_state,
+                          directions=("down",) if e0 <= APEX_WINDOW[1] else ("up", "down"),
                           progress=lambda m: say(f"paper-check: {m}"))
-        low = e0_branch.points[0] if e0_branch.points else None
+        grid = e0_branch.grid_points
+        low = min(grid, key=lambda q: q.value) if grid else None
         if low is not None and abs(low.value - E0_LOW) < 1e-9:
             state = np.array(low.touchdown_state)
             pl = replace_path(pb, "control.E0", E0_LOW)
@@ -401,7 +403,7 @@ def _below_us(ev: Evidence):
     br = ev.e0_branch
     if br is None or ev.below is None:
         return None
-    vals = list(br.points)
+    vals = list(br.grid_points)
     low = min([p.value for p in vals] + [w.value for w in ev.below])
     st = [w.value for w in ev.below if w.stable and w.value < ev.standing_energy] + \
         [p.value for p in vals if p.stable and p.value < ev.standing_energy]
@@ -415,7 +417,8 @@ def _apex_linear(ev: Evidence):
     br = ev.e0_branch
     if br is None:
         return None
-    pts = [p for p in br.points if APEX_WINDOW[0] - 1e-9 <= p.value <= APEX_WINDOW[1] + 1e-9]
+    pts = [p for p in br.grid_points
+           if APEX_WINDOW[0] - 1e-9 <= p.value <= APEX_WINDOW[1] + 1e-9]
     if len(pts) < 3:
         return None
     e = np.array([p.value for p in pts])
