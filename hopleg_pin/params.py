@@ -165,6 +165,10 @@ class Readings:
     stance_wheel_angle: str = _p("theta_r in (9): the 'absolute' wheel angle or the 'hip' "
                                  "angle between wheel and thigh", "-",
                                  choices=("absolute", "hip"))
+    law_kinetic_energy: str = _p("the kinetic term of the E that (7)-(8) regulate: 'T' (E = T + "
+                                 "U, the mechanical energy) or '2T' (E = 2 T + U: the kinetic "
+                                 "energy counted without its 1/2; equals U_s standing still)",
+                                 "-", choices=("T", "2T"))
 
 
 @dataclass(frozen=True)

@@ -48,6 +48,10 @@ READINGS = {
     # the two switches that each move case A toward the paper's t_F/t_per and z_B, together
     "extension_only + hip": {"readings.energy_law": "extension_only",
                              "readings.stance_wheel_angle": "hip"},
+    # issue 13: the energy bookkeeping (the other hypotheses were simulated only:
+    # scripts/explore_energy_readings.py)
+    "law_kinetic_energy = 2T": {"readings.law_kinetic_energy": "2T"},
+    "2T + hip": {"readings.law_kinetic_energy": "2T", "readings.stance_wheel_angle": "hip"},
 }
 ROUTES = {"simulate": SIM_ROUTE, "ppi": PPI_ROUTE}
 

@@ -223,6 +223,8 @@ ALL_READINGS = [dict(zip(("readings.pi_a", "readings.stance_wheel_angle",
 ALL_READINGS += [{"readings.pi_a": a, "readings.pi_a_sign": -1.0} for a in ("absolute", "relative")]
 ALL_READINGS += [{"readings.pi_a": a, "readings.pi_a_wheel_spin": True}
                  for a in ("absolute", "relative")]
+ALL_READINGS += [{"readings.law_kinetic_energy": "2T", "readings.stance_wheel_angle": w}
+                 for w in ("absolute", "hip")]
 STANCE_MODES = [("stance", a, b) for a in (-1, 0, 1) for b in (-1, 0, 1)]
 
 
@@ -267,11 +269,24 @@ def test_momentum_signals_and_pi_a_gradient_fd(law_system):
 
 def test_energy_gradient_fd(law_system):
     s = law_system
-    en = s.energy_model
-    for x in _states(s, 3, 14):
-        E, dE = en.value_and_gradient(x)
-        assert E == pytest.approx(en.value(x), rel=1e-13)
-        assert_close(dE, fd_jac(en.value, x)[0], what="energy gradient")
+    for en in (s.energy_model, s.law_energy):
+        for x in _states(s, 3, 14):
+            E, dE = en.value_and_gradient(x)
+            assert E == pytest.approx(en.value(x), rel=1e-13)
+            assert_close(dE, fd_jac(en.value, x)[0], what="energy gradient")
+
+
+def test_law_energy_2T_is_E_plus_T(law_system):
+    """Reading law_kinetic_energy = '2T': the law's E exceeds the mechanical energy by T =
+    1/2 v^T H v (H the mass matrix of the paper's coordinates); 'T': the same object."""
+    s = law_system
+    if s.leg.params.readings.law_kinetic_energy == "T":
+        assert s.law_energy is s.energy_model
+        return
+    for x in _states(s, 3, 17):
+        q, v = x[:6], x[6:]
+        T = 0.5 * float(v @ s.leg.mass_matrix(q) @ v)
+        assert s.law_energy.value(x) - s.energy(x) == pytest.approx(T, rel=1e-11)
 
 
 def test_springs_jacobian_and_energy_gradient_fd(system):

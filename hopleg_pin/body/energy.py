@@ -1,7 +1,8 @@
 """The energy E = T + U the ground law (7)-(8) regulates, beside its gradient.
 
 T includes the wheel's spin; U is gravity (zero at z = 0) plus, by the reading
-``energy_includes_springs``, the spring energy. :meth:`Energy.value` and
+``energy_includes_springs``, the spring energy. ``kinetic_factor`` 2 gives the E of the
+reading ``law_kinetic_energy = '2T'`` (E = 2 T + U, the kinetic energy without its 1/2). :meth:`Energy.value` and
 :meth:`Energy.value_and_gradient` are the calc / calcDiff pair: the sum that makes E out
 of its parts is written once (:meth:`Energy._total`); the parts come from Pinocchio.
 """
@@ -24,8 +25,9 @@ class Energy:
     dT/dq; ``data`` is the caller's workspace)."""
 
     def __init__(self, model: pin.Model, data: pin.Data, springs: JointSprings,
-                 springs_in_energy: bool):
+                 springs_in_energy: bool, kinetic_factor: float = 1.0):
         self.model, self.data = model, data
+        self.kinetic_factor = float(kinetic_factor)
         self.springs = springs
         self.springs_in_energy = bool(springs_in_energy)
         # gravity-free copy: its RNEA derivative at (q, 0, w) is exactly d(M(q) w)/dq
@@ -39,8 +41,8 @@ class Energy:
         self._dEp = np.empty(2 * NQ)
 
     def _total(self, kinetic: float, gravity: float, x: np.ndarray) -> float:
-        """E = T + U_gravity (+ the springs by reading)."""
-        E = kinetic + gravity
+        """E = k T + U_gravity (+ the springs by reading), k = kinetic_factor."""
+        E = self.kinetic_factor * kinetic + gravity
         if self.springs_in_energy:
             E += self.springs.energy(x)
         return E
@@ -66,13 +68,17 @@ class Energy:
         np.dot(self.data0.M, vp, out=Mv)
         Jc = pin.jacobianCenterOfMass(self.model, self.data, qp, False)
         c = self.data.com[0]
+        T = float(vh.dot(Mv))
+        k = self.kinetic_factor
+        if k != 1.0:
+            Mv *= k       # dE/dv_pin = k M v
         if self._z_gravity:
-            dEp[:NQ] = vp.dot(dMv_dq) - self._mgz * Jc[2]
+            dEp[:NQ] = k * vp.dot(dMv_dq) - self._mgz * Jc[2]
             U = -self._mgz * float(c[2])
         else:
-            dEp[:NQ] = vp.dot(dMv_dq) - self.mgrav.dot(Jc)
+            dEp[:NQ] = k * vp.dot(dMv_dq) - self.mgrav.dot(Jc)
             U = -float(self.mgrav.dot(c))
-        E = self._total(float(vh.dot(Mv)), U, x)
+        E = self._total(T, U, x)
         dE = dEp.dot(K_PIN)
         if self.springs_in_energy:
             self.springs.add_energy_gradient(x, dE)

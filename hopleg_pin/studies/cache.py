@@ -25,7 +25,8 @@ def cache_path() -> Path:
 
 # fields added after entries were cached: left out of the digest at the value that
 # reproduces the earlier behaviour, so those entries stay valid
-_ADDED_LATER = {("readings", "pi_a_wheel_spin"): True}
+_ADDED_LATER = {("readings", "pi_a_wheel_spin"): True,
+                ("readings", "law_kinetic_energy"): "T"}
 
 
 def params_digest(p: Params) -> str:
