@@ -128,8 +128,9 @@ def detail_table(entry: dict, name: str) -> str:
     for c in entry["claims"]:
         mark = "**pass**" if c["passed"] else ("n/a" if c["status"] == "not measured"
                                                else "fail")
-        lines.append(f"| `{c['id']}` | {c['claim']} ({c['source']}) | {c['paper']} | "
-                     f"{c['ours']} | {c['rule']} | {mark} |")
+        cells = [c["claim"] + f" ({c['source']})", c["paper"], c["ours"], c["rule"]]
+        cells = [x.replace("|", "\\|") for x in cells]   # a Markdown cell cannot hold "|"
+        lines.append(f"| `{c['id']}` | " + " | ".join(cells) + f" | {mark} |")
     return "\n".join(lines)
 
 

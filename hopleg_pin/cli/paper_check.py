@@ -55,8 +55,8 @@ def table(summary: dict) -> str:
     for c in summary["claims"]:
         mark = "**pass**" if c["passed"] else ("n/a" if c["status"] == "not measured"
                                                else "fail")
-        lines.append(f"| `{c['id']}` | {c['claim']} | {c['paper']} | {c['ours']} | "
-                     f"{c['rule']} | {mark} |")
+        cells = [c[k].replace("|", "\\|") for k in ("claim", "paper", "ours", "rule")]
+        lines.append(f"| `{c['id']}` | " + " | ".join(cells) + f" | {mark} |")
     lines.append(f"\npassed {summary['passed_count']} of {summary['total']} claims "
                  f"({summary['seconds']:.1f} s)")
     return "\n".join(lines)

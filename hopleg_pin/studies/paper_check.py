@@ -2,11 +2,11 @@
 the paper's value, ours and pass/fail.
 
 :func:`gather` solves what the claims need for one parameter set (any reading): the orbits of
-cases A, B and C at E0 of the set, the G2F state of each, the impact jump of A, and B
-continued in E0 down to 400 J down to 500 J on a 100 J grid and walked on below it (Fig. 8, 9: stability below U_s,
-the apex height against E0), and K_v walked outward from B at E0 = 500 J while the orbit
-stays stable (the narrowing near U_s). :data:`CLAIMS` is the table of
-claims: each a frozen record with an id, the text, the paper's value, a measure on the
+cases A, B and C at E0 of the set, the G2F state of each, the impact jump of A, B walked in
+E0 (natural continuation) down to 500 J on a 100 J grid and on below it by 10 J (Fig. 8, 9:
+stability below U_s, the apex height against E0), and K_v walked outward from B at
+E0 = 500 J while the orbit stays stable (the narrowing near U_s). :data:`CLAIMS` is the table
+of claims: each a frozen record with an id, the text, the paper's value, a measure on the
 :class:`Evidence` and a pass rule with its stated tolerance. :func:`score` applies them.
 
 A claim whose evidence is missing (an orbit not found) is ``NOT_MEASURED`` and counts as not
@@ -27,7 +27,6 @@ import numpy as np
 
 from ..params import Params, replace_path
 from .orbit import OrbitProblem, OrbitResult, find_orbit
-from .sweep import SweepResult, sweep
 
 __all__ = ["CASES", "Evidence", "Measured", "Claim", "ClaimStatus", "ClaimResult", "Score",
            "CLAIMS", "WalkPoint", "gather", "score", "paper_check", "liftoff_state", "walk"]
@@ -75,7 +74,7 @@ class Evidence:
     params: Params
     cases: Mapping[str, CaseEvidence]
     standing_energy: float
-    e0_branch: SweepResult | None        # B continued in E0 down to E0_LOW (None: no B)
+    e0_branch: tuple["WalkPoint", ...] | None  # B's E0 grid from its E0 down to E0_LOW
     below: tuple["WalkPoint", ...] | None  # the branch walked on below E0_LOW
     kv_at_narrow: tuple["WalkPoint", ...] | None  # K_v walked outward at E0_NARROW
     seconds: float = 0.0
@@ -96,6 +95,13 @@ class WalkPoint:
     value: float
     stable: bool
     spectral_radius: float
+    apex_height: float = math.nan
+    touchdown_state: tuple = ()
+
+
+def _walk_point(value: float, res: OrbitResult) -> WalkPoint:
+    return WalkPoint(float(value), bool(res.stable), float(res.spectral_radius),
+                     float(res.hop.apex_height), tuple(float(x) for x in res.touchdown_state))
 
 
 def walk(p: Params, path: str, state: np.ndarray, step: float, end: float, *,
@@ -130,7 +136,7 @@ def walk(p: Params, path: str, state: np.ndarray, step: float, end: float, *,
             break
         if not res.converged:
             break
-        out.append(WalkPoint(float(value), bool(res.stable), float(res.spectral_radius)))
+        out.append(_walk_point(value, res))
         states.append(res.touchdown_state)
         if while_stable and not res.stable:
             break
@@ -200,12 +206,13 @@ def gather(params: Params, *, finder: Finder = default_finder, points: bool = Tr
     if points and b.ok:
         pb = params.case("B")
         e0 = pb.control.E0
-        e0_branch = sweep(pb, "control.E0", min(E0_LOW, e0), max(APEX_WINDOW[1], e0), E0_STEP,
-                          b.orbit.touchdown_state,
-                          directions=("down",) if e0 <= APEX_WINDOW[1] else ("up", "down"),
-                          progress=lambda m: say(f"paper-check: {m}"))
-        grid = e0_branch.grid_points
-        low = min(grid, key=lambda q: q.value) if grid else None
+        # natural continuation on the grid (a pseudo-arclength walk would also leave the
+        # grid between the points; the claims need the grid values only)
+        e0_branch = (_walk_point(e0, b.orbit),) + walk(
+            pb, "control.E0", b.orbit.touchdown_state, -E0_STEP, E0_LOW)
+        say("paper-check: E0 grid of B: " + ", ".join(
+            f"{w.value:g}{'' if w.stable else ' (unstable)'}" for w in e0_branch))
+        low = e0_branch[-1]
         if low is not None and abs(low.value - E0_LOW) < 1e-9:
             state = np.array(low.touchdown_state)
             pl = replace_path(pb, "control.E0", E0_LOW)
@@ -403,7 +410,7 @@ def _below_us(ev: Evidence):
     br = ev.e0_branch
     if br is None or ev.below is None:
         return None
-    vals = list(br.grid_points)
+    vals = list(br)
     low = min([p.value for p in vals] + [w.value for w in ev.below])
     st = [w.value for w in ev.below if w.stable and w.value < ev.standing_energy] + \
         [p.value for p in vals if p.stable and p.value < ev.standing_energy]
@@ -417,12 +424,11 @@ def _apex_linear(ev: Evidence):
     br = ev.e0_branch
     if br is None:
         return None
-    pts = [p for p in br.grid_points
-           if APEX_WINDOW[0] - 1e-9 <= p.value <= APEX_WINDOW[1] + 1e-9]
+    pts = [p for p in br if APEX_WINDOW[0] - 1e-9 <= p.value <= APEX_WINDOW[1] + 1e-9]
     if len(pts) < 3:
         return None
     e = np.array([p.value for p in pts])
-    z = np.array([p.indicators["apex_height"] for p in pts])
+    z = np.array([p.apex_height for p in pts])
     coef = np.polyfit(e, z, 1)
     dev = float(np.max(np.abs(np.polyval(coef, e) - z)) / (z.max() - z.min()))
     return Measured(dev, f"B's branch, {len(pts)} orbits at E0 = {e.min():.0f}-{e.max():.0f} J:"
