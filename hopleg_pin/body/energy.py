@@ -4,7 +4,8 @@ T includes the wheel's spin; U is gravity (zero at z = 0) plus, by the reading
 ``energy_includes_springs``, the spring energy. ``kinetic_factor`` 2 gives the E of the
 reading ``law_kinetic_energy = '2T'`` (E = 2 T + U, the kinetic energy without its 1/2).
 :meth:`Energy.value` and :meth:`Energy.value_and_gradient` are the calc / calcDiff pair: the
-sum that makes E out of its parts is written once (:meth:`Energy._total`); the parts come from Pinocchio.
+sum that makes E out of its parts is written once (:meth:`Energy._total`); the parts come
+from Pinocchio.
 """
 
 from __future__ import annotations
