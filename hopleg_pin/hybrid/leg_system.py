@@ -26,19 +26,23 @@ from __future__ import annotations
 from functools import partial
 from typing import Hashable, Sequence
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
 from ..body.contact import PRIMARY, TIPTOE_FRAME, ContactPoint, ContactSet
 from ..body.coords import DTH12, DTH23, NQ, T_INV, TH12, TH23, state_to_pin
 from ..body.energy import Energy
-from ..body.ground import FLAT_GROUND, PlaneGround
+from ..body.foot import contact_points
+from ..body.ground import PlaneGround
 from ..body.leg import Leg
 from ..body.momentum import TiptoeMomentum
 from ..body.springs import JointSprings
 from ..control import (FLIGHT, FlightController, GroundController, hip_rest_angle, is_stance,
                        stance_contacts, stance_key, stance_signs)
 from .engine import Guard, RunStatus, Transition, central_differences
+from .slip import SlipModel, is_sliding
 
 __all__ = ["FLIGHT", "LegHybridSystem", "stance_key", "is_stance", "stance_signs"]
 
@@ -52,7 +56,8 @@ class LegHybridSystem:
 
     ``contacts``: the contact points (default: the tiptoe A on ``ground``); the first is the
     primary one (named ``"toe"``: events 'touchdown' / 'liftoff', the 3-element stance
-    keys). ``ground``: the ground of the default contact (default: flat at z = 0).
+    keys). ``ground``: the ground of the default contact (default: ``params.ground``; the
+    default contacts are those of ``params.contact``, body/foot.py).
     ``flight`` / ``ground_law``: controllers with ``torques(x, mode)`` and
     ``torques_jacobian(x, mode)`` (default: the paper's laws from the parameters).
     """
@@ -66,23 +71,41 @@ class LegHybridSystem:
         self.mass = leg.mass
         self.limits = p.limits
         self.springs = JointSprings.of(p)
+        if contacts is None:
+            # from the parameters: the tiptoe (and the heel) on params.ground
+            contacts = contact_points(p) if ground is None else \
+                (ContactPoint(PRIMARY, TIPTOE_FRAME, ground),)
+        elif ground is not None:
+            raise ValueError("LegHybridSystem: pass the ground with each ContactPoint when "
+                             "contacts are given")
+        #: the ground of the primary contact (energy datum, falls, feasibility)
+        self.ground = contacts[0].ground
+        self._flat = self.ground.slope == 0.0 and self.ground.height == 0.0
         self.energy_model = Energy(self.model, self.data, self.springs,
+<<<<<<< HEAD
                                    p.readings.energy_includes_springs)
         # the E the ground law (7)-(8) regulates: E itself, or 2 T + U by the reading
         self.law_energy = self.energy_model if p.readings.law_kinetic_energy == "T" else \
             Energy(self.model, self.data, self.springs, p.readings.energy_includes_springs,
                    kinetic_factor=2.0)
+=======
+                                   p.readings.energy_includes_springs, self.ground)
+>>>>>>> main
         self.momentum = TiptoeMomentum.of(self.model, self.data, p)
         self.hip_rest = hip_rest_angle(leg)
         self.flight_controller = flight if flight is not None else \
             FlightController(p.control, self.momentum)
         self.ground_controller = ground_law if ground_law is not None else \
+<<<<<<< HEAD
             GroundController(p.control, p.readings, self.law_energy, self.hip_rest)
         if contacts is None:
             contacts = (ContactPoint(PRIMARY, TIPTOE_FRAME, ground or FLAT_GROUND),)
         elif ground is not None:
             raise ValueError("LegHybridSystem: pass the ground with each ContactPoint when "
                              "contacts are given")
+=======
+            GroundController(p.control, p.readings, self.energy_model, self.hip_rest)
+>>>>>>> main
         names = [c.name for c in contacts]
         if not names or len(set(names)) != len(names):
             raise ValueError(f"contacts: names {names}; allowed: one or more distinct names")
@@ -102,6 +125,9 @@ class LegHybridSystem:
         self._flight_transitions = (*(self._touchdown(c.name, ()) for c in self.contacts),
                                     *self._fall)
         self._jacobians = None
+        #: the tiptoe's slip on a ground of finite friction (hybrid/slip.py); None: it sticks
+        mu = p.contact.friction
+        self.slip = SlipModel(self, mu) if math.isfinite(mu) else None
 
     # ---------------------------------------------------------------- assembly
     def contact_set(self, names: tuple[str, ...]) -> ContactSet:
@@ -143,7 +169,7 @@ class LegHybridSystem:
         """d(x+)/d(x-) of the touchdown reset, from Pinocchio's impulse derivatives (by
         central differences for a redundant contact set, see ContactSet.redundant)."""
         names = contacts or self.primary
-        if self.contact_set(names).redundant:
+        if self.contact_set(names).redundant or self._slips_at_impact(x, names):
             return central_differences(lambda y: self.impact(y, names), x)
         return self.jacobians.impact_jacobian(x, names)
 
@@ -170,6 +196,8 @@ class LegHybridSystem:
                          RunStatus.NO_TOUCHDOWN, rhs_jac_fn=self.jacobians.flight_rhs_jacobian)
         if not is_stance(key):
             raise KeyError(f"unknown mode {key!r}")
+        if is_sliding(key):
+            return self.slip.make_mode(key)
         s12, s23 = stance_signs(key)
         names = self._names(key)
         cset = self.contact_set(names)
@@ -183,7 +211,7 @@ class LegHybridSystem:
                 continue
             rest = tuple(n for n in names if n != c.name)
             target = (lambda x: FLIGHT) if not rest else \
-                (lambda x, rest=rest: self._key(s12, s23, rest))
+                (lambda x, rest=rest: self.settle(x, self._key(s12, s23, rest)))
             trs.append(Transition(
                 Guard(c.point.liftoff_event,
                       lambda x, k=k: self.normal_force(x, key, k), self.liftoff_direction,
@@ -207,6 +235,10 @@ class LegHybridSystem:
                     Guard(f"release_{name}", lambda x, k=k: self.friction_bound(x) - abs(
                         self._stance_solve(x, key)[2][k]), -1),
                     target=lambda x, k=k, j=j: self._released(x, key, j, k)))
+        if self.slip is not None and names == self.primary:
+            trs.append(self.slip.slip_transition(key) if not sliding else Transition(
+                Guard("slip", lambda x: self.slip.cone_margin(x, key), -1),
+                status=RunStatus.SLIDING))   # slip of a Filippov-stuck stance: not modelled
         trs.extend(self._fall)
         if not analytic:
             def both(x):
@@ -269,7 +301,8 @@ class LegHybridSystem:
         cs = self.contact_set_of(key)
         s12, s23 = key[1], key[2]
         qp, vp = state_to_pin(x)
-        tau = self._joint_torques(self.ground_controller.values(x, key, qp, vp), x.tolist())
+        xl = x.tolist()
+        tau = self._joint_torques(self.ground_controller.values(x, key, qp, vp, None, xl), xl)
         a = cs.accel(qp, vp, tau)
         lam = cs.data.lambda_c.copy()
         stuck = [j for j, sj in ((TH12, s12), (TH23, s23)) if sj == 0]
@@ -329,6 +362,8 @@ class LegHybridSystem:
 
     def contact_forces(self, x: np.ndarray, key: Hashable) -> np.ndarray:
         """(n_c, 2): [F_t, F_n] of the ground on each active contact of stance ``key`` [N]."""
+        if is_sliding(key):
+            return self.slip.forces(x, key)
         _, lam, _, cs = self._stance_solve(x, key)
         return cs.forces(lam)
 
@@ -344,7 +379,10 @@ class LegHybridSystem:
     # ---------------------------------------------------------------- impact
     def impact(self, x: np.ndarray, contacts: tuple[str, ...] | None = None) -> np.ndarray:
         """Touchdown reset (16): q unchanged, v+ from Pinocchio's impulseDynamics with the
-        contacts that hold after it (default: the primary one)."""
+        contacts that hold after it (default: the primary one); with finite friction an
+        impulse outside the cone makes it a sliding impact (hybrid/slip.py)."""
+        if self._slips_at_impact(x, contacts):
+            return self.slip.sliding_impact(x)[0]
         cs = self.contact_set(contacts or self.primary)
         qp, vp = state_to_pin(x)
         out = np.empty(12)
@@ -358,6 +396,8 @@ class LegHybridSystem:
         """Contact impulse [P_t, P_n] on the first contact of the touchdown at x [N s]
         (P_n > 0: the ground pushes; flat ground: [P_x, P_z])."""
         names = contacts or self.primary
+        if self._slips_at_impact(x, names):
+            return self.slip.sliding_impact(x)[2]
         self.impact(x, names)
         cs = self.contact_set(names)
         return np.array(cs.contacts[0].split(cs.data.impulse_c[:3]))
@@ -367,8 +407,35 @@ class LegHybridSystem:
         """The stance mode the impact at x_minus leads to: the sign state of (7)-(8) from the
         post-impact joint velocities."""
         names = contacts or self.primary
+        if self._slips_at_impact(x_minus, names):
+            xp, sigma, _ = self.slip.sliding_impact(x_minus)
+            return self.slip.key(_sign(xp[DTH12]), _sign(xp[DTH23]), sigma)
         xp = self.impact(x_minus, names)
-        return self._key(_sign(xp[DTH12]), _sign(xp[DTH23]), names)
+        return self.settle(xp, self._key(_sign(xp[DTH12]), _sign(xp[DTH23]), names))
+
+    def settle(self, x: np.ndarray, key: Hashable) -> Hashable:
+        """The stance ``key`` without the secondary unilateral contacts (all but the primary
+        one) with ``release_pulling`` that would have to pull at x: such a contact does not hold (after its impact
+        it separates at once, its normal velocity zero and its free normal acceleration
+        positive). The primary contact keeps the lift-off reading (a pulling start)."""
+        if not is_stance(key) or is_sliding(key):
+            return key
+        names = self._names(key)
+        if names == self.primary:
+            return key
+        F = self.contact_forces(x, key)
+        for k, name in enumerate(names):
+            pt = self._contact[name].point
+            if name != self.primary[0] and pt.unilateral and pt.release_pulling and \
+                    F[k][1] < 0.0:
+                rest = tuple(n for n in names if n != name)
+                s12, s23 = stance_signs(key)
+                return self.settle(x, self._key(s12, s23, rest)) if rest else FLIGHT
+        return key
+
+    def _slips_at_impact(self, x: np.ndarray, contacts) -> bool:
+        return self.slip is not None and (contacts or self.primary) == self.primary and \
+            self.slip.impact_slips(x)
 
     def section_normal(self, x: np.ndarray) -> np.ndarray:
         """h_x of the Poincare section: the primary contact's touchdown guard."""
@@ -376,10 +443,14 @@ class LegHybridSystem:
 
     # ---------------------------------------------------------------- guards
     def _hip_height_margin(self, x: np.ndarray) -> float:
-        return self.leg.point_height("D", x[:NQ]) - self.limits.fall_height
+        if self._flat:
+            return self.leg.point_height("D", x[:NQ]) - self.limits.fall_height
+        return self.ground.distance(*self.leg.points(x[:NQ])["D"]) - self.limits.fall_height
 
     def _com_height_margin(self, x: np.ndarray) -> float:
-        return self.leg.com_height(x[:NQ]) - self.limits.fall_height
+        if self._flat:
+            return self.leg.com_height(x[:NQ]) - self.limits.fall_height
+        return self.ground.distance(*self.leg.com(x[:NQ])) - self.limits.fall_height
 
 
 def _unit(i: int):

@@ -14,7 +14,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..body.coords import NQ, XA, ZA
+from ..body.coords import GAMMA_Q, NQ, XA, ZA
 from ..body.impact import cmske, friction_needed
 from ..body.leg import Leg, load_leg
 from ..errors import InputError
@@ -58,10 +58,10 @@ class Hop:
     flight_time: float             # s
     period: float                  # s
     flight_fraction: float         # t_F / t_per
-    apex_height: float             # m, max z_A in the flight
+    apex_height: float             # m, max height of A above the ground in the flight
     apex_com_height: float         # m, max z_G in the flight
     mean_velocity: float           # m/s, (x_A at next touchdown - x_A here) / period
-    min_ankle_height: float        # m, min z_B over the hop
+    min_ankle_height: float        # m, min height of B above the ground over the hop
     toe_ahead_of_com: float        # m, x_A - x_G at touchdown
     friction_needed: float         # (15) at touchdown
     impulse_ratio: float           # |P_x / P_z| of the impact impulse
@@ -72,6 +72,14 @@ class Hop:
     sign_switches: int             # sgn switches of the ground law in stance
     theta_r_min: float             # rad
     theta_r_max: float             # rad
+    # issue 12 (defaults: the paper's model, nothing of it happens)
+    impact_slipped: bool = False   # the touchdown impulse left the friction cone
+    slip_time: float = 0.0         # s the tiptoe slid in the stance
+    slip_distance: float = 0.0     # m the tiptoe moved along the ground in the stance
+    heel_impacts: tuple = ()       # s after the touchdown: the heel's touchdowns (impacts)
+    heel_liftoffs: tuple = ()      # s after the touchdown: the heel's lift-offs
+    heel_time: float = 0.0         # s the heel was on the ground
+    heel_impact_loss: float = 0.0  # J, kinetic energy the heel's impacts absorb
 
 
 HOP_KEYS = tuple(f.name for f in Hop.__dataclass_fields__.values())
@@ -220,6 +228,9 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
         x = e0.x_minus
         q, v = x[:NQ], x[NQ:]
         H = leg.mass_matrix(q)
+        gnd = system.ground
+        # gamma_q rows along the ground's tangent and normal (flat: [xA, zA]) for (15)
+        gamma_tn = np.vstack([gnd.tangent @ GAMMA_Q, gnd.normal @ GAMMA_Q])
         T = 0.5 * float(v @ H @ v)
         Tc = cmske(H, v)
         P = system.impulse(x)
@@ -234,11 +245,18 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
         tst = traj.t[st]
         pulling = np.nonzero(~push)[0]
         first_push = np.argmax(push) if push.any() else len(push)
-        zB = np.array([leg.points(qi)["B"][1] for qi in traj.q[in_hop]])
+        # heights above the ground (along its normal; flat: z)
+        zB = np.array([gnd.distance(*leg.points(qi)["B"]) for qi in traj.q[in_hop]])
+        zA = np.array([gnd.distance(*qi[:2]) for qi in traj.q[fl]])
         zG = np.array([leg.com(qi)[1] for qi in traj.q[fl]]) if fl.any() else np.array([0.0])
         period = e1.t - e0.t
         switches = sum(1 for e in run.events if e0.t < e.t < t_lo and e.name.startswith("switch"))
         thr = traj.q[in_hop, 5]
+        arcs = [a for a in run.arcs if e0.t <= a.t_start < t_lo]
+        slid = [a for a in arcs if len(a.mode) > 4 and is_stance(a.mode)]
+        x_lo = lo[0].x_minus
+        heel = [a for a in arcs if is_stance(a.mode) and len(a.mode) > 3 and
+                "heel" in a.mode[3]]
         out.append(Hop(
             index=k, t_touchdown=e0.t, touchdown_state=tuple(float(a) for a in x),
             energy_before_impact=system.energy(x), kinetic_energy_before=T, cmske=Tc,
@@ -247,17 +265,33 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
             else math.nan,
             stance_time=t_lo - e0.t,
             flight_time=e1.t - t_lo, period=period, flight_fraction=(e1.t - t_lo) / period,
-            apex_height=float(traj.q[fl, 1].max()) if fl.any() else 0.0,
+            apex_height=float(zA.max()) if fl.any() else 0.0,
             apex_com_height=float(zG.max()),
             mean_velocity=(e1.x_minus[XA] - e0.x_minus[XA]) / period,
             min_ankle_height=float(zB.min()),
             toe_ahead_of_com=float(q[XA] - leg.com(q)[0]),
-            friction_needed=friction_needed(H), impulse_ratio=abs(P[0] / P[1]),
+            friction_needed=friction_needed(H, gamma_tn), impulse_ratio=abs(P[0] / P[1]),
             # F_x / F_z diverges where F_z -> 0 at lift-off (F_x need not vanish with it)
             stance_force_ratio_max=float(np.max(np.abs(Fx[firm] / Fz[firm]))) if push.any()
             else math.nan,
             peak_vertical_force=float(Fz.max()) if Fz.size else math.nan,
             pull_duration=float(tst[first_push] - tst[0]) if first_push and pulling.size else 0.0,
             min_vertical_force=float(Fz.min()) if Fz.size else math.nan,
-            sign_switches=switches, theta_r_min=float(thr.min()), theta_r_max=float(thr.max())))
+            sign_switches=switches, theta_r_min=float(thr.min()), theta_r_max=float(thr.max()),
+            impact_slipped=bool(arcs and arcs[0] in slid),
+            slip_time=float(sum(a.t_end - a.t_start for a in slid)),
+            slip_distance=float(gnd.tangent @ (x_lo[:2] - e0.x_plus[:2])),
+            heel_impacts=tuple(e.t - e0.t for e in run.events
+                               if e.name == "touchdown_heel" and e0.t < e.t < e1.t),
+            # a lift-off, or an impact after which the heel separates at once (it would
+            # have to pull): the heel leaves the ground at that instant
+            heel_liftoffs=tuple(e.t - e0.t for e in run.events if e0.t < e.t < e1.t and (
+                e.name == "liftoff_heel" or (e.name == "touchdown_heel" and not (
+                    is_stance(e.mode_after) and len(e.mode_after) > 3 and
+                    "heel" in e.mode_after[3])))),
+            heel_time=float(sum(a.t_end - a.t_start for a in heel)),
+            heel_impact_loss=float(sum(
+                leg.kinetic_energy(e.x_minus[:6], e.x_minus[6:]) -
+                leg.kinetic_energy(e.x_plus[:6], e.x_plus[6:]) for e in run.events
+                if e.name == "touchdown_heel" and e0.t < e.t < e1.t))))
     return out

@@ -151,7 +151,10 @@ class OrbitProblem:
         return central_differences(f, u, eps * np.maximum(np.abs(u), SCALE))
 
     def floquet(self, M: np.ndarray, x0: np.ndarray) -> FloquetResult:
-        return floquet(M, (("time shift", self.system.flight_rhs(x0)), ("symmetry", E_XA)),
+        # the symmetry: translation along the ground (flat: e_xA)
+        t = self.system.ground.tangent
+        sym = t[0] * E_XA + t[1] * E_ZA
+        return floquet(M, (("time shift", self.system.flight_rhs(x0)), ("symmetry", sym)),
                        n_zero=3, tol=1e-5, angle_tol=1e-3, zero_tol=1e-7)
 
 
@@ -170,7 +173,11 @@ def orbit_indicators(h: Hop) -> dict:
                 stance_force_ratio_max=h.stance_force_ratio_max,
                 pull_duration=h.pull_duration, min_vertical_force=h.min_vertical_force,
                 energy_before_impact=h.energy_before_impact,
-                effective_mass=h.effective_mass)
+                effective_mass=h.effective_mass,
+                impact_slipped=h.impact_slipped, slip_time=h.slip_time,
+                slip_distance=h.slip_distance, heel_impacts=list(h.heel_impacts),
+                heel_liftoffs=list(h.heel_liftoffs), heel_time=h.heel_time,
+                heel_impact_loss=h.heel_impact_loss)
 
 
 @dataclass(frozen=True)
