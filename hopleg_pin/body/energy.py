@@ -1,17 +1,11 @@
 """The energy E = T + U the ground law (7)-(8) regulates, beside its gradient.
 
-<<<<<<< HEAD
-T includes the wheel's spin; U is gravity (zero at z = 0) plus, by the reading
-``energy_includes_springs``, the spring energy. ``kinetic_factor`` 2 gives the E of the
-reading ``law_kinetic_energy = '2T'`` (E = 2 T + U, the kinetic energy without its 1/2).
+T includes the wheel's spin; U is gravity plus, by the reading
+``energy_includes_springs``, the spring energy. ``kinetic_factor`` 2 gives the E of the reading
+``law_kinetic_energy = '2T'`` (E = 2 T + U, the kinetic energy without its 1/2).
 :meth:`Energy.value` and :meth:`Energy.value_and_gradient` are the calc / calcDiff pair: the
 sum that makes E out of its parts is written once (:meth:`Energy._total`); the parts come
 from Pinocchio.
-=======
-T includes the wheel's spin; U is gravity plus, by the reading
-``energy_includes_springs``, the spring energy. :meth:`Energy.value` and
-:meth:`Energy.value_and_gradient` are the calc / calcDiff pair: the sum that makes E out
-of its parts is written once (:meth:`Energy._total`); the parts come from Pinocchio.
 
 The zero of gravity is the ground beneath the tiptoe A: z = 0 on the flat ground; on an
 inclined ground the plane's height at x_A (U = m g (z_G - z_ground(x_A))), so that E is
@@ -19,7 +13,6 @@ invariant under the translation along the plane (the symmetry of a relative peri
 on a slope) and the ground law (7)-(8) regulates the energy relative to the ground the leg
 stands on, not to a fixed world height (which would drain or pump energy hop by hop).
 In stance x_A is constant: the datum is a constant, the dynamics are unchanged.
->>>>>>> main
 """
 
 from __future__ import annotations
@@ -40,11 +33,7 @@ class Energy:
     dT/dq; ``data`` is the caller's workspace)."""
 
     def __init__(self, model: pin.Model, data: pin.Data, springs: JointSprings,
-<<<<<<< HEAD
-                 springs_in_energy: bool, kinetic_factor: float = 1.0):
-=======
-                 springs_in_energy: bool, ground=None):
->>>>>>> main
+                 springs_in_energy: bool, ground=None, kinetic_factor: float = 1.0):
         self.model, self.data = model, data
         self.kinetic_factor = float(kinetic_factor)
         self.springs = springs
@@ -64,15 +53,10 @@ class Energy:
             (float(ground.height), float(np.tan(ground.slope)))
 
     def _total(self, kinetic: float, gravity: float, x: np.ndarray) -> float:
-<<<<<<< HEAD
         """E = k T + U_gravity (+ the springs by reading), k = kinetic_factor."""
         E = self.kinetic_factor * kinetic + gravity
-=======
-        """E = T + U_gravity (+ the springs by reading)."""
-        E = kinetic + gravity
         if self._datum is not None:
             E += self._mgz * (self._datum[0] + self._datum[1] * x[XA])
->>>>>>> main
         if self.springs_in_energy:
             E += self.springs.energy(x)
         return E

@@ -17,11 +17,8 @@ from ..errors import InputError
 __all__ = ["main", "build_parser", "COMMANDS"]
 
 #: sub-command modules of this package, in the order ``hopleg --help`` lists them
-<<<<<<< HEAD
-COMMANDS = ("info", "urdf", "simulate", "orbit", "sweep", "map", "view", "plot", "paper_check")
-=======
-COMMANDS = ("info", "urdf", "simulate", "orbit", "sweep", "map", "view", "plot", "tune")
->>>>>>> main
+COMMANDS = ("info", "urdf", "simulate", "orbit", "sweep", "map", "view", "plot", "tune",
+            "paper_check")
 
 _DESCRIPTION = ("hopleg: dynamics, stability and control of a hopping segmented leg with "
                 "inelastic foot impact (Zelei et al., Nonlinear Dynamics 2019), on Pinocchio.")

@@ -82,30 +82,17 @@ class LegHybridSystem:
         self.ground = contacts[0].ground
         self._flat = self.ground.slope == 0.0 and self.ground.height == 0.0
         self.energy_model = Energy(self.model, self.data, self.springs,
-<<<<<<< HEAD
-                                   p.readings.energy_includes_springs)
+                                   p.readings.energy_includes_springs, self.ground)
         # the E the ground law (7)-(8) regulates: E itself, or 2 T + U by the reading
         self.law_energy = self.energy_model if p.readings.law_kinetic_energy == "T" else \
             Energy(self.model, self.data, self.springs, p.readings.energy_includes_springs,
-                   kinetic_factor=2.0)
-=======
-                                   p.readings.energy_includes_springs, self.ground)
->>>>>>> main
+                   self.ground, kinetic_factor=2.0)
         self.momentum = TiptoeMomentum.of(self.model, self.data, p)
         self.hip_rest = hip_rest_angle(leg)
         self.flight_controller = flight if flight is not None else \
             FlightController(p.control, self.momentum)
         self.ground_controller = ground_law if ground_law is not None else \
-<<<<<<< HEAD
             GroundController(p.control, p.readings, self.law_energy, self.hip_rest)
-        if contacts is None:
-            contacts = (ContactPoint(PRIMARY, TIPTOE_FRAME, ground or FLAT_GROUND),)
-        elif ground is not None:
-            raise ValueError("LegHybridSystem: pass the ground with each ContactPoint when "
-                             "contacts are given")
-=======
-            GroundController(p.control, p.readings, self.energy_model, self.hip_rest)
->>>>>>> main
         names = [c.name for c in contacts]
         if not names or len(set(names)) != len(names):
             raise ValueError(f"contacts: names {names}; allowed: one or more distinct names")

@@ -25,14 +25,10 @@ def cache_path() -> Path:
 
 # fields added after entries were cached: left out of the digest at the value that
 # reproduces the earlier behaviour, so those entries stay valid
-<<<<<<< HEAD
-_ADDED_LATER = {("readings", "pi_a_wheel_spin"): True,
-                ("readings", "law_kinetic_energy"): "T"}
-=======
 _ADDED_LATER = {("readings", "pi_a_wheel_spin"): True, ("ground", "slope_deg"): 0.0,
                 ("contact", "friction"): float("inf"), ("contact", "heel"): False,
-                ("contact", "heel_offset"): 0.0}
->>>>>>> main
+                ("contact", "heel_offset"): 0.0,
+                ("readings", "law_kinetic_energy"): "T"}
 
 
 def params_digest(p: Params) -> str:
