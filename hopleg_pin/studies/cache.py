@@ -27,7 +27,8 @@ def cache_path() -> Path:
 # reproduces the earlier behaviour, so those entries stay valid
 _ADDED_LATER = {("readings", "pi_a_wheel_spin"): True, ("ground", "slope_deg"): 0.0,
                 ("contact", "friction"): float("inf"), ("contact", "heel"): False,
-                ("contact", "heel_offset"): 0.0}
+                ("contact", "heel_offset"): 0.0,
+                ("readings", "law_kinetic_energy"): "T"}
 
 
 def params_digest(p: Params) -> str:
