@@ -83,7 +83,8 @@ def test_orbit_not_found_is_a_record_not_an_exception(monkeypatch):
 
     def no_first_orbit(target, **kw):
         seen.append(target)
-        return homotopy.HomotopyResult("no start", None, (), "the start simulation fell")
+        return homotopy.HomotopyResult(homotopy.HomotopyStatus.NO_START, None, (),
+                                       "the start simulation fell")
 
     monkeypatch.setattr(homotopy, "first_orbit", no_first_orbit)
     orb = hl.orbit(case="A", from_scratch=True)
