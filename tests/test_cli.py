@@ -239,12 +239,15 @@ def test_from_scratch_does_not_mention_the_cache_and_reports_start_progress(monk
 
     real_start_guess = homotopy.start_guess
 
-    def first_orbit(target, *, progress=None, checkpoint=None, routes=None):
+    def first_orbit(target, *, progress=None, checkpoint=None, routes=None,
+                    from_nearest=True):
+        assert not from_nearest            # --from-scratch: no walk from a cached orbit
         try:
             real_start_guess(target, 2, progress=progress)
         except RuntimeError:
             pass
-        return homotopy.HomotopyResult("no start", None, (), "stopped by the test")
+        return homotopy.HomotopyResult(homotopy.HomotopyStatus.NO_START, None, (),
+                                       "stopped by the test")
 
     monkeypatch.setattr(homotopy, "first_orbit", first_orbit)
     rc = main(["orbit", "--case", "A", "--from-scratch"])
