@@ -106,7 +106,9 @@ def values_at(prob: OrbitProblem, u: np.ndarray, variational: bool = True) -> di
     if not hops:
         raise SimulationFailed("the period has no lift-off")
     ind = orbit_indicators(hops[0])
-    out = {k: float(v) for k, v in ind.items()}
+    # the scalar indicators (a derivative of an event list or a flag means nothing)
+    out = {k: float(v) for k, v in ind.items()
+           if isinstance(v, (int, float, np.floating)) and not isinstance(v, bool)}
     if DP is not None:
         out["spectral_radius"] = float(np.max(np.abs(np.linalg.eigvals(DP))))
     W = positive_work(prob.system, run)

@@ -62,9 +62,10 @@ class StabilityMap:
                     columns=[c.summary() for c in self.columns])
 
     def points(self) -> list[dict]:
+        """The orbits at the grid values (the extra points of each column's walk aside)."""
         out = []
         for c in self.columns:
-            for pt in c.sweep.points:
+            for pt in c.sweep.grid_points:
                 r = {self.x_path: c.x, self.y_path: pt.value, "stable": pt.stable,
                      "spectral_radius": pt.spectral_radius, **pt.indicators}
                 out.append(r)
