@@ -106,9 +106,9 @@ def values_at(prob: OrbitProblem, u: np.ndarray, variational: bool = True) -> di
     if not hops:
         raise SimulationFailed("the period has no lift-off")
     ind = orbit_indicators(hops[0])
-    # the scalar indicators (a derivative of an event list or a flag means nothing)
-    out = {k: float(v) for k, v in ind.items()
-           if isinstance(v, (int, float, np.floating)) and not isinstance(v, bool)}
+    # the values of VALUE_NAMES only, so that an evaluation read back from a store equals
+    # a fresh one (the heel's event lists and the slip flag have no derivative anyway)
+    out = {k: float(ind[k]) for k in VALUE_NAMES if k in ind}
     if DP is not None:
         out["spectral_radius"] = float(np.max(np.abs(np.linalg.eigvals(DP))))
     W = positive_work(prob.system, run)
