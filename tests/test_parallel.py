@@ -167,7 +167,7 @@ def _same_json_as_serial(d, serial):
     pts = {(p["control.E0"], round(p["control.Kv"], 9)): p["spectral_radius"]
            for p in d["points"]}
     ref_pts = {(c.x, round(pt.value, 9)): pt.spectral_radius
-               for c in serial.columns for pt in c.sweep.points}
+               for c in serial.columns for pt in c.sweep.grid_points}
     assert pts.keys() == ref_pts.keys()
     for k in pts:
         assert abs(pts[k] - ref_pts[k]) < 1e-9
