@@ -384,6 +384,11 @@ def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
+#: keys added after parameter files and stored studies were written, with the value that
+#: reproduces the behaviour before them (a file without the key means that value)
+_ADDED_LATER = {("readings", "law_kinetic_energy"): "T"}
+
+
 def params_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Params:
     """Build and validate a :class:`Params` from the parsed TOML tables."""
     sections = {"body": Body, "springs": Springs, "control": Control, "readings": Readings,
@@ -398,7 +403,11 @@ def params_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Params:
     for name, cls in sections.items():
         if name not in data:
             raise ParameterError(f"{name}: missing table [{name}] in {source}")
-        built[name] = _build(cls, data[name], name)
+        table = dict(data[name])
+        for (section, key), value in _ADDED_LATER.items():
+            if section == name:
+                table.setdefault(key, value)
+        built[name] = _build(cls, table, name)
     for name, cls in optional.items():
         if name in data:
             built[name] = _build_optional(cls, data[name], name)
