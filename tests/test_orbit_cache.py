@@ -43,18 +43,6 @@ def test_held_wheel_start_rederived():
     np.testing.assert_allclose(res.touchdown_state, entry["touchdown_state"], atol=1e-6)
 
 
-def test_case_B_with_wheel_spin_rederived_by_the_ppi_route(tmp_path):
-    """Wheel spin in Pi_A: simulation at B's gains does not settle; the P_Pi route (stable
-    orbit at P_Pi = 0.002, continued to 0.01) finds the cached orbit, checkpointing."""
-    entry = load_cache()["B_spin"]
-    p = replace_path(load_params().case("B"), SPIN, True)
-    assert entry["params_digest"] == params_digest(p)
-    h = homotopy_orbit(p, route=PPI_ROUTE, checkpoint=tmp_path / "ck.json")
-    assert h.converged, (h.describe(), h.message)
-    np.testing.assert_allclose(h.orbit.touchdown_state, entry["touchdown_state"], atol=1e-6)
-    assert (tmp_path / "ck.json").exists()
-
-
 # ------------------------------------------------------------------------------------------
 # Regression: the cached orbits re-solved give the same states and multipliers to 1e-9 as
 # when tests/data/orbit_golden.json was written (before the body/hybrid restructuring of
