@@ -4,12 +4,11 @@ output paths checked before the work starts, files written whole or not at all, 
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 
-import numpy as np
 
+from ..jsonable import jsonable
 from ..errors import CliError
 from ..params import Params, load_params, parse_value, replace_paths
 
@@ -105,22 +104,6 @@ def out_dir(value: str | None, option: str = "--out") -> Path | None:
         raise CliError(f"{option}: cannot write into {str(d)!r} ({e.strerror}); allowed: a "
                        f"writable directory") from None
     return d
-
-
-def jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, (np.floating, float)):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if hasattr(x, "value") and not isinstance(x, (str, bytes)):  # enums
-        return x.value
-    return x
 
 
 def say(msg: str) -> None:

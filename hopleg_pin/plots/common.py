@@ -14,6 +14,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from ..jsonable import jsonable
 from ..errors import InputError
 
 __all__ = ["MissingExtra", "PlotError", "FigureFiles", "new_figure", "write_figure",
@@ -75,24 +76,6 @@ def new_figure(width: float, height: float):
     fig = Figure(figsize=(width, height), dpi=110, layout="constrained")
     Canvas(fig)
     return fig
-
-
-def jsonable(x):
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    if isinstance(x, Path):
-        return str(x)
-    return x
 
 
 def _atomic_bytes(path: Path, data: bytes) -> None:
