@@ -39,8 +39,10 @@ class Toy:
         v = dict(f=(x - 2) ** 2 + (y - 1) ** 2, s=x + y, spectral_radius=0.5)
         g = dict(f=(2 * (x - 2), 2 * (y - 1)), s=(1.0, 1.0), spectral_radius=(0.0, 0.0)) \
             if grad else None
+        # the message tells which history the evaluation saw (an orbit's warm start)
         return Evaluation(len(history), (x, y), EvalStatus.OK, v, g,
-                          touchdown_state=tuple(np.zeros(12)))
+                          touchdown_state=tuple(np.zeros(12)),
+                          message=f"saw {len(history)}")
 
 
 def toy_objective():
@@ -108,23 +110,94 @@ def test_baseline_failure_is_a_status():
     assert res.status is TuneStatus.BASELINE_FAILED and res.best is None
 
 
+class Toy1:
+    """f1 = x^2, f2 = (x - 1)^2 over x in [-1, 2]: the front is x in [0, 1]."""
+
+    value_names = ("f1", "f2", "spectral_radius")
+
+    def __call__(self, x, grad, history):
+        x = x[0]
+        return Evaluation(len(history), (x,), EvalStatus.OK,
+                          dict(f1=x * x, f2=(x - 1) ** 2, spectral_radius=0.1),
+                          dict(f1=(2 * x,), f2=(2 * (x - 1),), spectral_radius=(0.0,)),
+                          message=f"saw {len(history)}")
+
+
 def test_pareto_of_a_toy():
-    # minimise f1 = x^2 and f2 = (x - 1)^2 over x in [-1, 2]: the front is x in [0, 1]
-    class T:
-        value_names = ("f1", "f2", "spectral_radius")
-
-        def __call__(self, x, grad, history):
-            x = x[0]
-            return Evaluation(len(history), (x,), EvalStatus.OK,
-                              dict(f1=x * x, f2=(x - 1) ** 2, spectral_radius=0.1),
-                              dict(f1=(2 * x,), f2=(2 * (x - 1),), spectral_radius=(0.0,)))
-
     c1, c2 = Cost((Term("f1", 1.0),)), Cost((Term("f2", 1.0),))
-    res = pareto_scan(T(), (c1, c2), (), [1.5], [-1], [2], n_eps=6, budget_per_run=30)
+    res = pareto_scan(Toy1(), (c1, c2), (), [1.5], [-1], [2], n_eps=6, budget_per_run=30)
     xs = sorted(e.x[0] for e in res.front)
     assert len(xs) >= 8
     assert xs[0] > -1e-6 and xs[-1] < 1 + 1e-6
     assert non_dominated([(0, 1), (1, 0), (1, 1), (0.5, 0.5)]) == [0, 3, 1]
+
+
+# --------------------------------------------------------------------------- workers
+def _csv_rows(d):
+    return (d / "evaluations.csv").read_text().splitlines()
+
+
+def test_pattern_search_finds_the_constrained_optimum():
+    res = minimise(Toy(), toy_objective(), [0.5, 0.5], [0, 0], [3, 3], method="pattern",
+                   budget=200)
+    assert res.status is TuneStatus.CONVERGED
+    assert np.allclose(res.best.x, (1.5, 0.5), atol=3 * 3e-3), res.best.x
+    assert res.best.values["s"] <= 2.0
+
+
+@pytest.mark.parametrize("method", ["pattern", "nelder-mead"])
+def test_two_workers_give_the_serial_run(tmp_path, method):
+    """The same evaluations, in the same order, from the same histories (the toy's
+    message records the history each evaluation saw), and the same CSV, row by row."""
+    from hopleg_pin.studies.parallel import PoolRunner
+
+    def run(d, runner, budget):
+        store = EvaluationStore(d, dict(evaluator="toy"), ("a", "b"), NAMES)
+        return minimise(Toy(), toy_objective(), [0.5, 0.5], [0, 0], [3, 3], method=method,
+                        budget=budget, history=store.open(), store=store, paths=("a", "b"),
+                        runner=runner)
+
+    serial = run(tmp_path / "serial", None, 30)
+    with PoolRunner(2) as pool:
+        par = run(tmp_path / "pool", pool, 30)
+        # an interrupted run (here: a budget cut in the middle of a poll) resumes from
+        # its CSV: whole rows only, and the same points as the uninterrupted run
+        run(tmp_path / "cut", pool, 11)
+        cut = _csv_rows(tmp_path / "cut")
+        assert len(cut) == 1 + 11
+        resumed = run(tmp_path / "cut", pool, 30)
+    assert [e.x for e in par.trace] == [e.x for e in serial.trace]
+    assert [e.message for e in par.trace] == [e.message for e in serial.trace]
+    assert par.best.x == serial.best.x and par.status is serial.status
+    assert _csv_rows(tmp_path / "pool") == _csv_rows(tmp_path / "serial")
+    assert resumed.new_evaluations == 30 - 11
+    assert [e.x for e in resumed.trace] == [e.x for e in serial.trace]
+    assert _csv_rows(tmp_path / "cut")[:12] == cut
+
+
+def test_pareto_runs_as_tasks_give_the_serial_front(tmp_path):
+    from hopleg_pin.studies.parallel import PoolRunner
+    c1, c2 = Cost((Term("f1", 1.0),)), Cost((Term("f2", 1.0),))
+
+    def scan(d, runner):
+        store = EvaluationStore(d, dict(evaluator="toy1"), ("x",), Toy1.value_names)
+        return pareto_scan(Toy1(), (c1, c2), (), [1.5], [-1], [2], n_eps=4,
+                           budget_per_run=6, method="slsqp", store=store, paths=("x",),
+                           runner=runner)
+
+    serial = scan(tmp_path / "serial", None)
+    with PoolRunner(2) as pool:
+        par = scan(tmp_path / "pool", pool)
+    assert [(e.x, e.message) for e in par.front] == [(e.x, e.message) for e in serial.front]
+    assert len(serial.front) >= 6 and serial.evaluations == par.evaluations
+    assert _csv_rows(tmp_path / "pool") == _csv_rows(tmp_path / "serial")
+    names = sorted(p.name for p in (tmp_path / "pool" / "runs").iterdir())
+    assert names == ["end_1", "end_2", "eps_01", "eps_02", "eps_03", "eps_04"]
+    # the merged CSV holds every run's rows; a rerun is served from the runs' stores
+    assert len(_csv_rows(tmp_path / "pool")) == 1 + serial.evaluations
+    again = scan(tmp_path / "serial", None)
+    assert sum(r.new_evaluations for r in again.runs) == 0
+    assert [e.x for e in again.front] == [e.x for e in serial.front]
 
 
 def test_cost_and_constraint_parsing():

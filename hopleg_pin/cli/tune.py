@@ -53,10 +53,12 @@ def add_parser(sub) -> None:
     sp.add_argument("--budget", type=int, default=100,
                     help="evaluations (orbit solves; sweeps for stable_kv_width) allowed "
                          "(default 100; per run of the scan with --pareto)")
-    sp.add_argument("--method", default=None, choices=("slsqp", "cobyla", "nelder-mead"),
+    sp.add_argument("--method", default=None,
+                    choices=("slsqp", "cobyla", "nelder-mead", "pattern"),
                     help="slsqp (gradients from the orbit sensitivities; the default), "
-                         "cobyla or nelder-mead (derivative-free; the default for "
-                         "stable_kv_width)")
+                         "cobyla, nelder-mead (the default for stable_kv_width) or pattern "
+                         "(derivative-free; pattern polls 2n points at once, in parallel "
+                         "with --workers)")
     sp.add_argument("--pareto-points", type=int, default=15, metavar="N",
                     help="epsilon values between the two ends of the front (default 15)")
     sp.add_argument("--pareto-total", type=int, default=None, metavar="N",
@@ -70,11 +72,13 @@ def add_parser(sub) -> None:
                          "command into DIR resumes it")
     par = sp.add_mutually_exclusive_group()
     par.add_argument("--workers", type=int, default=1, metavar="N",
-                     help="parallel workers (accepted; evaluations run serially until the "
-                          "shared task layer lands)")
+                     help="worker processes for the independent evaluations (a pattern "
+                          "poll, the Nelder-Mead simplex, the runs of a Pareto stage); "
+                          "default 1: this process. The results do not depend on N")
     par.add_argument("--scheduler", metavar="ADDR",
-                     help="a Dask scheduler (accepted; evaluations run serially until the "
-                          "shared task layer lands)")
+                     help="run them on a dask.distributed cluster: tcp://HOST:PORT of a "
+                          "running scheduler, or 'local' (a LocalCluster of --workers "
+                          "processes)")
     sp.set_defaults(func=run)
 
 
@@ -115,14 +119,9 @@ def _kv_range(text):
 
 
 def run(args) -> int:
-    import numpy as np
-
     from ..params import replace_path
-    from ..studies.costs import parse_constraints, parse_cost
+    from ..studies.parallel import make_runner
     from ..studies.sensitivity import check_path
-    from ..studies.start import start_orbit
-    from ..studies.tuning import (EvaluationStore, Objective, OrbitEvaluator,
-                                  StableWidthEvaluator, minimise, pareto_scan)
 
     p = params_from_args(args)
     paths = [s.strip() for s in args.vary.split(",") if s.strip()]
@@ -146,9 +145,29 @@ def run(args) -> int:
     if width and method == "slsqp":
         raise CliError("--method slsqp: stable_kv_width has no gradient; allowed: "
                        "nelder-mead or cobyla")
-    if args.workers != 1 or args.scheduler:
-        say("tune: --workers/--scheduler accepted; the evaluations run serially here")
-    out = out_dir(args.out)
+    if args.workers < 1:
+        raise CliError(f"--workers {args.workers}: allowed: an integer >= 1")
+    runner = make_runner(args.workers, args.scheduler)   # a scheduler is reached first
+    out = None
+    try:
+        with runner:       # an interrupt stops the workers (the runner is aborted)
+            out = out_dir(args.out)
+            if runner.workers > 1:
+                say(f"tune: independent evaluations on {runner.description}")
+            return _run(args, p, paths, x0, lo, hi, costs_text, width, method, runner, out)
+    except KeyboardInterrupt:
+        return interrupted("tune", out, "the evaluations")
+
+
+def _run(args, p, paths, x0, lo, hi, costs_text, width, method, runner, out) -> int:
+    import numpy as np
+
+    from ..params import replace_path
+    from ..studies.costs import parse_constraints, parse_cost
+    from ..studies.start import start_orbit
+    from ..studies.tuning import (EvaluationStore, Objective, OrbitEvaluator,
+                                  StableWidthEvaluator, minimise, pareto_scan)
+
     span = np.array(hi) - np.array(lo)
     common = dict(progress=say)
     if width:
@@ -173,20 +192,27 @@ def run(args) -> int:
     else:
         ev = OrbitEvaluator(p, paths, td, span, **common)
     store = EvaluationStore(out, ev.meta(), paths, ev.value_names) if out else None
-    history = store.open() if store else []
+    if args.pareto:
+        # the scan keeps one store per run (DIR/runs/NAME/) and rewrites DIR/evaluations.csv
+        if store is not None and store.csv.exists() and not (out / "runs").is_dir() and \
+                len(store.csv.read_text().splitlines()) > 1:
+            raise CliError(f"--out: {str(out)!r} holds a Pareto scan stored before the scan "
+                           f"ran its runs as tasks (no runs/ directory); allowed: a new "
+                           f"directory")
+        history = []
+    else:
+        history = store.open() if store else []
     if history:
         say(f"tune: {len(history)} evaluations in {store.csv}; resuming")
-    kw = dict(method=method, history=history, store=store, paths=paths, progress=say)
-    try:
-        if args.pareto:
-            res = pareto_scan(ev, tuple(costs), constraints, x0, lo, hi,
-                              n_eps=args.pareto_points, budget_per_run=args.budget,
-                              total_budget=args.pareto_total, **kw)
-        else:
-            res = minimise(ev, Objective(costs[0], constraints), x0, lo, hi,
-                           budget=args.budget, **kw)
-    except KeyboardInterrupt:
-        return interrupted("tune", out, "the evaluations")
+    kw = dict(method=method, history=history, store=store, paths=paths, progress=say,
+              runner=runner)
+    if args.pareto:
+        res = pareto_scan(ev, tuple(costs), constraints, x0, lo, hi,
+                          n_eps=args.pareto_points, budget_per_run=args.budget,
+                          total_budget=args.pareto_total, **kw)
+    else:
+        res = minimise(ev, Objective(costs[0], constraints), x0, lo, hi,
+                       budget=args.budget, **kw)
     if args.pareto:
         summary = _pareto_summary(res, paths, constraints)
         if out is not None:

@@ -60,7 +60,8 @@ from .sweep import PointStore, SweepPoint, SweepResult, sweep
 
 __all__ = ["SweepTask", "TaskRecord", "Progress", "run_task", "SerialRunner", "PoolRunner",
            "DaskRunner", "make_runner", "SchedulerError", "direction_tasks", "parallel_sweep",
-           "grid_size", "run_tasks", "SweepSpec", "sweeps_as_tasks", "read_points"]
+           "grid_size", "run_tasks", "SweepSpec", "sweeps_as_tasks", "read_points", "CallTask",
+           "pack_params", "unpack_params"]
 
 DIRECTIONS = ("up", "down")
 #: ``sweep()`` walks one direction of the whole range when it takes ``directions``
@@ -78,6 +79,20 @@ def _pack(p: Params) -> dict:
 def _unpack(d: dict) -> Params:
     cases = MappingProxyType({k: MappingProxyType(dict(v)) for k, v in d["cases"].items()})
     return Params(**dict(d, cases=cases))
+
+
+pack_params, unpack_params = _pack, _unpack
+
+
+@dataclass(frozen=True)
+class CallTask:
+    """Any other independent piece of work as a task: ``fn(*args)`` in whatever process
+    runs it (``fn`` a module-level function, ``args`` picklable; e.g. one tuner
+    evaluation or one run of a Pareto scan). Its record's ``result`` is the return value."""
+
+    name: str
+    fn: Callable
+    args: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -132,7 +147,7 @@ class TaskRecord:
     """A finished task: its sweep's result, the wall time it took and where it ran."""
 
     name: str
-    result: SweepResult
+    result: SweepResult             # a CallTask's: the return value of its function
     seconds: float
     worker: str                     # "host:pid"
 
@@ -140,6 +155,11 @@ class TaskRecord:
 def run_task(task: SweepTask, say: Callable[[str], None] | None = None) -> TaskRecord:
     """Run one task (in whatever process calls it): a pure function of the task, apart from
     the rows it appends to its own store."""
+    if isinstance(task, CallTask):
+        t0 = time.perf_counter()
+        out = task.fn(*task.args)
+        return TaskRecord(task.name, out, time.perf_counter() - t0,
+                          f"{socket.gethostname()}:{os.getpid()}")
     if say is None and task.log:
         import sys
 

@@ -41,13 +41,14 @@ from ..params import Params, replace_path
 from .cache import params_digest
 from .costs import Constraint, Cost, CostBound
 from .orbit import SCALE, OrbitProblem, state_of, unknowns_of
+from .parallel import CallTask, SerialRunner, pack_params, unpack_params
 from .sensitivity import VALUE_NAMES, orbit_sensitivities, values_at
 
 __all__ = ["EvalStatus", "TuneStatus", "Evaluation", "Objective", "EvaluationStore",
            "OrbitEvaluator", "StableWidthEvaluator", "minimise", "TuneResult", "pareto_scan",
-           "ParetoResult", "non_dominated", "stable_width", "default_bounds", "METHODS"]
+           "ParetoResult", "non_dominated", "stable_width", "stability_limits", "default_bounds", "METHODS"]
 
-METHODS = ("slsqp", "cobyla", "nelder-mead")
+METHODS = ("slsqp", "cobyla", "nelder-mead", "pattern")
 #: a constraint g >= -FEAS_TOL counts as met (SLSQP ends on active constraints to ~1e-10)
 FEAS_TOL = 1e-8
 #: the largest first SLSQP step, as a fraction of the bounds box
@@ -158,7 +159,9 @@ class EvaluationStore:
                        *(f"d:{v}:{p}" for v in self.value_names for p in self.paths),
                        "message"]
 
-    def open(self) -> list[Evaluation]:
+    def check_meta(self) -> None:
+        """Refuse a directory that holds evaluations of another problem; record the meta of
+        this one in a new directory."""
         self.dir.mkdir(parents=True, exist_ok=True)
         if self.meta_file.exists():
             old = json.loads(self.meta_file.read_text())
@@ -172,6 +175,11 @@ class EvaluationStore:
             tmp = self.meta_file.with_name(self.meta_file.name + ".part")
             tmp.write_text(json.dumps(self.meta, indent=2) + "\n")
             tmp.replace(self.meta_file)
+
+    def open(self) -> list[Evaluation]:
+        """The evaluations stored (a row cut short by a kill dropped), after
+        :meth:`check_meta`; a new file with its header when there is none."""
+        self.check_meta()
         if not self.csv.exists():
             with self.csv.open("w", newline="") as fh:
                 csv.DictWriter(fh, self.fields).writeheader()
@@ -202,6 +210,12 @@ class EvaluationStore:
                           cached=True)
 
     def add(self, ev: Evaluation, objective: Objective | None = None) -> None:
+        with self.csv.open("a", newline="") as fh:
+            fh.write(self.row_text(ev, objective))   # one write: an interrupt cannot split it
+            fh.flush()
+
+    def row_text(self, ev: Evaluation, objective: Objective | None = None) -> str:
+        """The CSV line of an evaluation."""
         row = {"index": ev.index, "status": ev.status.value, "message": ev.message}
         row.update({f"x:{p}": repr(float(v)) for p, v in zip(self.paths, ev.x)})
         row.update({k: repr(float(v)) for k, v in ev.values.items() if k in self.value_names})
@@ -218,9 +232,12 @@ class EvaluationStore:
                                           zip(objective.constraints, objective.g(ev)))
         buf = io.StringIO()
         csv.DictWriter(buf, self.fields).writerow(row)
-        with self.csv.open("a", newline="") as fh:
-            fh.write(buf.getvalue())   # one write: an interrupt cannot split the row
-            fh.flush()
+        return buf.getvalue()
+
+    def header_text(self) -> str:
+        buf = io.StringIO()
+        csv.DictWriter(buf, self.fields).writeheader()
+        return buf.getvalue()
 
 
 # --------------------------------------------------------------------------- evaluators
@@ -237,7 +254,32 @@ def _nearest(history: Sequence[Evaluation], x: np.ndarray, width: np.ndarray):
     return sorted(cand, key=lambda e: float(np.linalg.norm((np.array(e.x) - x) / width)))
 
 
-class OrbitEvaluator:
+def _quiet(msg: str) -> None:
+    pass
+
+
+class _Shippable:
+    """An evaluator sent to a worker process: its parameters packed (``Params`` holds
+    read-only mappings), its progress callback left behind (the worker is quiet)."""
+
+    def __getstate__(self):
+        d = dict(self.__dict__)
+        d["params"] = pack_params(self.params)
+        d["say"] = _quiet
+        return d
+
+    def __setstate__(self, d):
+        d = dict(d)
+        d["params"] = unpack_params(d["params"])
+        self.__dict__.update(d)
+
+
+def _evaluate(evaluate, x, grad: bool, history) -> Evaluation:
+    """One evaluation as a task (:class:`~.parallel.CallTask`)."""
+    return evaluate(np.asarray(x, dtype=float), grad, list(history))
+
+
+class OrbitEvaluator(_Shippable):
     """The periodic orbit at ``params`` with ``paths`` set to x, its values
     (:func:`.sensitivity.values_at`) and, with ``grad``, their derivatives in x."""
 
@@ -320,22 +362,43 @@ class OrbitEvaluator:
         return Evaluation(ix, tuple(x), EvalStatus.OK, values, grads, td, du_dx=du)
 
 
-def stable_width(points, lo: float = 0.0) -> tuple[float, tuple[tuple[float, float], ...]]:
-    """Measure of {K_v : spectral radius < 1 and v > 0} over sweep points (sorted by K_v),
-    both quantities interpolated linearly between neighbours; and its pieces [a, b]."""
+#: the bifurcation types at which the spectral radius crosses 1 (located by the sweep)
+_RADIUS_CROSSINGS = ("fold", "period_doubling", "neimark_sacker")
+
+
+def stability_limits(bifurcations) -> tuple[float, ...]:
+    """The located values where the radius crosses 1, from a sweep's ``bifurcations``
+    (dicts of :meth:`~..analysis.Bifurcation.to_dict`; branch folds and event changes left
+    out, as are locations that stopped short of their tolerance)."""
+    return tuple(sorted(float(b["value"]) for b in bifurcations
+                        if b.get("type") in _RADIUS_CROSSINGS and b.get("located", True)))
+
+
+def stable_width(points, lo: float = 0.0, limits: Sequence[float] = ()
+                 ) -> tuple[float, tuple[tuple[float, float], ...]]:
+    """Measure of {K_v : spectral radius < 1 and v > 0} over sweep points (sorted by K_v);
+    and its pieces [a, b]. Where the radius crosses 1 between two neighbours, the crossing
+    is the located limit of ``limits`` inside the interval (the sweep locates them on the
+    branch to ~1e-6, whatever its grid), else the linear interpolation of 1 - radius; the
+    zero of v is interpolated linearly."""
+    limits = sorted(float(v) for v in limits)
     pieces = []
     for a, b in zip(points, points[1:]):
         ka, kb = a.value, b.value
         if kb <= ka:
             continue
         s, e = ka, kb
-        for fa, fb in ((1 - a.spectral_radius, 1 - b.spectral_radius),
-                       (a.indicators["mean_velocity"], b.indicators["mean_velocity"])):
+        for k, (fa, fb) in enumerate(((1 - a.spectral_radius, 1 - b.spectral_radius),
+                                      (a.indicators["mean_velocity"],
+                                       b.indicators["mean_velocity"]))):
             if fa <= 0 and fb <= 0:
                 s, e = 1.0, 0.0
                 break
             if fa < 0 or fb < 0:
                 z = ka + (kb - ka) * fa / (fa - fb)
+                inside = [v for v in limits if ka < v < kb] if k == 0 else []
+                if len(inside) == 1:
+                    z = inside[0]
                 s, e = (max(s, z), e) if fa < 0 else (s, min(e, z))
         s = max(s, lo)
         if e > s:
@@ -346,7 +409,7 @@ def stable_width(points, lo: float = 0.0) -> tuple[float, tuple[tuple[float, flo
     return float(sum(e - s for s, e in pieces)), tuple(pieces)
 
 
-class StableWidthEvaluator:
+class StableWidthEvaluator(_Shippable):
     """The width of the stable forward-hopping K_v interval at the parameters x: a K_v sweep
     (:func:`.sweep.sweep`) over [kv_lo, kv_hi] from the K_v of ``params``, measured by
     :func:`stable_width`. Values: ``stable_kv_width`` (m), ``stable_kv_lo``/``hi`` (the
@@ -388,7 +451,7 @@ class StableWidthEvaluator:
         if not start:
             return Evaluation(ix, tuple(x), EvalStatus.LOST,
                               message=str(getattr(res.status, "value", res.status)))
-        w, pieces = stable_width(res.points, lo)
+        w, pieces = stable_width(res.points, lo, stability_limits(res.bifurcations))
         widest = max(pieces, key=lambda ab: ab[1] - ab[0]) if pieces else (math.nan, math.nan)
         q = start[0]
         values = dict(stable_kv_width=w, stable_kv_lo=widest[0], stable_kv_hi=widest[1],
@@ -427,10 +490,12 @@ class _Driver:
     """Evaluations at scaled points z in [0, 1]^n: served from the history when made
     before, else computed, recorded and counted against the budget."""
 
-    def __init__(self, evaluate, objective, lo, hi, budget, history, store, say):
+    def __init__(self, evaluate, objective, lo, hi, budget, history, store, say,
+                 runner=None):
         self.evaluate, self.obj = evaluate, objective
         self.lo, self.hi = np.asarray(lo, float), np.asarray(hi, float)
         self.budget, self.history, self.store, self.say = budget, history, store, say
+        self.runner = runner if runner is not None else SerialRunner()
         self.trace: list[Evaluation] = []
         self.new = 0
         self.fscale = 1.0
@@ -438,18 +503,17 @@ class _Driver:
     def x_of(self, z) -> np.ndarray:
         return self.lo + np.clip(np.asarray(z, float), 0.0, 1.0) * (self.hi - self.lo)
 
-    def at_x(self, x: np.ndarray, grad: bool) -> Evaluation:
+    def _find(self, x: np.ndarray, grad: bool) -> Evaluation | None:
         for e in reversed(self.history):
             if np.allclose(e.x, x, rtol=1e-12, atol=1e-300) and \
                     (not grad or not e.ok or e.gradients is not None):
-                if all(t.index != e.index for t in self.trace):
-                    if len(self.trace) >= self.budget:
-                        raise _Budget()
-                    self._use(e)
                 return e
-        if len(self.trace) >= self.budget:
-            raise _Budget()
-        e = self.evaluate(x, grad, self.history)
+        return None
+
+    def _in_trace(self, e: Evaluation) -> bool:
+        return any(t.index == e.index for t in self.trace)
+
+    def _record(self, e: Evaluation) -> Evaluation:
         e = replace(e, index=len(self.history))
         self.history.append(e)
         self.new += 1
@@ -457,6 +521,87 @@ class _Driver:
             self.store.add(e, self.obj)
         self._use(e)
         return e
+
+    def at_x(self, x: np.ndarray, grad: bool) -> Evaluation:
+        e = self._find(x, grad)
+        if e is not None:
+            if not self._in_trace(e):
+                if len(self.trace) >= self.budget:
+                    raise _Budget()
+                self._use(e)
+            return e
+        if len(self.trace) >= self.budget:
+            raise _Budget()
+        return self._record(self.evaluate(x, grad, self.history))
+
+    def batch_x(self, xs: Sequence[np.ndarray], grad: bool = False) -> list[Evaluation]:
+        """Independent evaluations at the points ``xs``, on the runner: each one not in the
+        history is computed from the history as it stands *before* the batch (its warm
+        start cannot depend on its siblings, so the results do not depend on how many
+        workers compute them), and recorded (history, CSV, trace) in the order of ``xs``
+        as soon as it and all before it are done: the CSV is the serial run's, row by row.
+        Points beyond the budget are not evaluated; :class:`_Budget` is raised after the
+        ones within it are recorded."""
+        xs = [np.asarray(x, dtype=float) for x in xs]
+        plan: list[tuple[str, object]] = []     # ("old", ev) | ("new", j) | ("dup", i)
+        todo: list[np.ndarray] = []
+        used = len(self.trace)
+        over = False
+        for i, x in enumerate(xs):
+            e = self._find(x, grad)
+            dup = next((k for k, (kind, _) in enumerate(plan) if kind == "new"
+                        and np.allclose(xs[k], x, rtol=1e-12, atol=1e-300)), None)
+            adds = dup is None and (e is None or not (self._in_trace(e) or any(
+                kind == "old" and ev.index == e.index for kind, ev in plan)))
+            if adds and used >= self.budget:
+                over = True
+                break
+            used += adds
+            if dup is not None:
+                plan.append(("dup", dup))
+            elif e is not None:
+                plan.append(("old", e))
+            else:
+                plan.append(("new", len(todo)))
+                todo.append(x)
+        snapshot = tuple(self.history)
+        tasks = [CallTask(f"evaluation-{len(snapshot) + j}", _evaluate,
+                          (self.evaluate, tuple(float(v) for v in x), grad, snapshot))
+                 for j, x in enumerate(todo)]
+        done: dict[int, Evaluation] = {}
+        out: list[Evaluation | None] = [None] * len(plan)
+        nxt = 0
+
+        def flush() -> None:
+            nonlocal nxt
+            while nxt < len(plan):
+                kind, ref = plan[nxt]
+                if kind == "new":
+                    if ref not in done:
+                        return
+                    out[nxt] = self._record(done[ref])
+                elif kind == "old":
+                    if not self._in_trace(ref):
+                        self._use(ref)
+                    out[nxt] = ref
+                else:
+                    out[nxt] = out[ref]
+                nxt += 1
+
+        flush()
+        if tasks:
+            if len(tasks) == 1 or isinstance(self.runner, SerialRunner):
+                for j, t in enumerate(tasks):   # in this process, progress messages kept
+                    done[j] = t.fn(*t.args)
+                    flush()
+            else:
+                for rec in self.runner.run(tasks):
+                    done[int(rec.name.rsplit("-", 1)[1]) - len(snapshot)] = rec.result
+                    flush()
+        flush()
+        if over:
+            raise _Budget()
+        return out
 
     def _use(self, e: Evaluation) -> None:
         self.trace.append(e)
@@ -487,9 +632,14 @@ class _Driver:
 def minimise(evaluate, objective: Objective, x0, lo, hi, *, method: str = "slsqp",
              budget: int = 100, history: list[Evaluation] | None = None,
              store: EvaluationStore | None = None, paths: Sequence[str] = (),
-             ftol: float = 1e-6, progress: Callable[[str], None] | None = None) -> TuneResult:
+             ftol: float = 1e-6, progress: Callable[[str], None] | None = None,
+             runner=None, pattern_step: float = 0.25, pattern_tol: float = 1e-3) -> TuneResult:
     """Minimise ``objective`` over x in [lo, hi] from x0 within ``budget`` evaluations
-    (``history``: evaluations made before, e.g. read from ``store``)."""
+    (``history``: evaluations made before, e.g. read from ``store``). ``runner`` (a runner
+    of :mod:`.parallel`; default: this process) computes the independent evaluations of a
+    step at once: the initial simplex of Nelder-Mead, the 2n poll points of ``pattern``
+    (a compass search in the scaled box: poll x +- step e_i, move to the best point that
+    lowers the cost, else halve the step, from ``pattern_step`` down to ``pattern_tol``)."""
     say = progress or (lambda m: None)
     method = method.lower()
     if method not in METHODS:
@@ -501,7 +651,7 @@ def minimise(evaluate, objective: Objective, x0, lo, hi, *, method: str = "slsqp
     if budget < 1:
         raise InputError(f"--budget: {budget}; allowed: >= 1")
     d = _Driver(evaluate, objective, lo, hi, budget, history if history is not None else [],
-                store, say)
+                store, say, runner)
     grad = method == "slsqp"
     n = len(x0)
     width = hi - lo
@@ -546,9 +696,12 @@ def minimise(evaluate, objective: Objective, x0, lo, hi, *, method: str = "slsqp
             res = minimize(lambda z: d.f(d.at(z, False)), z0, method="COBYLA",
                            bounds=[(0.0, 1.0)] * n, constraints=cons,
                            options=dict(maxiter=10 * budget, rhobeg=0.15, tol=1e-4))
+        elif method == "pattern":
+            return _pattern(d, z0, pattern_step, pattern_tol, result)
         else:
             simplex = [z0] + [np.clip(z0 + (0.15 if z0[i] <= 0.85 else -0.15) * np.eye(n)[i],
                                       0, 1) for i in range(n)]
+            d.batch_x([d.x_of(v) for v in simplex[1:]])   # independent: at once
             res = minimize(lambda z: d.f(d.at(z, False), barrier=True), z0,
                            method="Nelder-Mead", bounds=[(0.0, 1.0)] * n,
                            options=dict(maxfev=10 * budget, initial_simplex=np.array(simplex),
@@ -558,6 +711,37 @@ def minimise(evaluate, objective: Objective, x0, lo, hi, *, method: str = "slsqp
     status = TuneStatus.CONVERGED if res.success else \
         TuneStatus.BUDGET_EXHAUSTED if len(d.trace) >= budget else TuneStatus.STOPPED
     return result(status, str(res.message))
+
+
+def _pattern(d: _Driver, z0, step: float, tol: float, result) -> TuneResult:
+    """Compass search (derivative-free, every poll a batch); an infeasible point is worse
+    than every feasible one (the barrier cost of :meth:`_Driver.f`)."""
+    z = np.asarray(z0, dtype=float)
+    n = z.size
+    fc = d.f(d.at(z, False), barrier=True)
+    polls_made = 0
+    try:
+        while step >= tol:
+            polls = []
+            for i in range(n):
+                for sgn in (1.0, -1.0):
+                    p = np.clip(z + sgn * step * np.eye(n)[i], 0.0, 1.0)
+                    if not np.allclose(p, z) and not any(np.allclose(p, q) for q in polls):
+                        polls.append(p)
+            evs = d.batch_x([d.x_of(p) for p in polls])
+            polls_made += 1
+            fs = [d.f(e, barrier=True) for e in evs]
+            k = int(np.argmin(fs))
+            if fs[k] < fc - 1e-12 * max(1.0, abs(fc)):
+                z, fc = polls[k], fs[k]
+                d.say(f"pattern: poll {polls_made}: moved, step {step:g}")
+            else:
+                step /= 2
+                d.say(f"pattern: poll {polls_made}: no better point, step -> {step:g}")
+    except _Budget:
+        return result(TuneStatus.BUDGET_EXHAUSTED,
+                      f"budget of {d.budget} evaluations used ({polls_made} polls)")
+    return result(TuneStatus.CONVERGED, f"step below {tol:g} after {polls_made} polls")
 
 
 # --------------------------------------------------------------------------- Pareto
@@ -579,44 +763,139 @@ class ParetoResult:
     evaluations: int
 
 
+class _Say:
+    """Progress of a task in a worker process: to its stderr, prefixed by the task."""
+
+    def __init__(self, prefix: str):
+        self.prefix = prefix
+
+    def __call__(self, msg: str) -> None:
+        import sys
+        print(f"[{self.prefix}] {msg}", file=sys.stderr, flush=True)
+
+
+def _substore(store: EvaluationStore | None, name: str, objective: Objective):
+    if store is None:
+        return None
+    meta = dict(store.meta, run=name, cost=objective.cost.label,
+                constraints=[c.label for c in objective.constraints])
+    return EvaluationStore(store.dir / "runs" / name, meta, store.paths, store.value_names)
+
+
+def _scan_run(evaluate, objective: Objective, x0, lo, hi, method: str, budget: int,
+              base: tuple, store: EvaluationStore | None, paths, progress):
+    """One run of a Pareto scan (a task): :func:`minimise` from ``base`` plus what its own
+    store holds (a rerun resumes it). Returns the result and its own evaluations."""
+    own = store.open() if store is not None else []
+    history = [*base, *own]
+    res = minimise(evaluate, objective, x0, lo, hi, method=method, budget=budget,
+                   history=history, store=store, paths=paths, progress=progress)
+    return res, tuple(history[len(base):])
+
+
+def _scan_stage(evaluate, jobs, lo, hi, method, budget, base, store, paths, say, runner):
+    """Runs of one stage of the scan (independent of each other: each from ``base``),
+    on ``runner``; their (result, evaluations) in the order of ``jobs``. Every run keeps
+    its own store ``DIR/runs/NAME/`` (one writer each); where the workers do not share
+    this machine's files, the coordinator writes a finished run's rows into it."""
+    runner = runner if runner is not None else SerialRunner()
+    local = isinstance(runner, SerialRunner)
+    shares = getattr(runner, "shares_files", True)
+    stores = [_substore(store, name, obj) for name, obj, _ in jobs]
+    tasks = [CallTask(name, _scan_run,
+                      (evaluate, obj, tuple(float(v) for v in x0), tuple(lo), tuple(hi),
+                       method, budget, tuple(base), st if (local or shares) else None, paths,
+                       say if local else _Say(name)))
+             for (name, obj, x0), st in zip(jobs, stores)]
+    out = {}
+    if local:
+        for t in tasks:
+            out[t.name] = t.fn(*t.args)
+    else:
+        for rec in runner.run(tasks):
+            out[rec.name] = rec.result
+            res, evs = rec.result
+            st = stores[[j[0] for j in jobs].index(rec.name)]
+            if st is not None and not shares:
+                have = {e.index for e in st.open()}
+                for e in evs:
+                    if e.index not in have:
+                        st.add(e, res.objective)
+            say(f"pareto: {rec.name} done on {rec.worker}: {res.status.value}, "
+                f"{res.evaluations} evaluations")
+    return [out[name] for name, _, _ in jobs]
+
+
 def pareto_scan(evaluate, costs: tuple[Cost, Cost], constraints: tuple[Constraint, ...],
                 x0, lo, hi, *, n_eps: int = 15, method: str = "slsqp",
                 budget_per_run: int = 8, total_budget: int | None = None,
                 history: list | None = None,
                 store: EvaluationStore | None = None, paths: Sequence[str] = (),
-                progress: Callable[[str], None] | None = None) -> ParetoResult:
+                progress: Callable[[str], None] | None = None, runner=None) -> ParetoResult:
     """Epsilon-constraint scan: minimise cost 1 and cost 2 alone (the ends), then cost 1
-    subject to cost 2 <= eps for ``n_eps`` values between the ends, each run from the best
-    point found so far that meets its eps. The front: the non-dominated feasible
-    evaluations (of every run). ``total_budget``: no further run starts once the history
-    holds that many evaluations."""
+    subject to cost 2 <= eps for ``n_eps`` values between the ends. The runs of a stage
+    are independent tasks on ``runner`` (default: this process): the two ends start from
+    x0 with ``history``; every eps run from ``history`` and the ends' evaluations (not
+    the other eps runs'), at the best of those that meets its eps; so the front is the
+    same on one core or N workers. The front: the non-dominated feasible evaluations of
+    every run. ``total_budget``: eps run k starts only if the evaluations before the eps
+    stage plus k runs of ``budget_per_run`` stay below it.
+
+    ``store``: the scan's directory; each run keeps ``runs/NAME/evaluations.csv`` (NAME
+    ``end_1``, ``end_2``, ``eps_01``...; a rerun resumes every run from it) and the
+    scan's ``evaluations.csv`` is rewritten (atomically) with all of them after each
+    stage."""
     say = progress or (lambda m: None)
-    history = history if history is not None else []
+    base = tuple(replace(e, index=k) for k, e in enumerate(history or ()))
     c1, c2 = costs
-    runs = []
-    for k, c in enumerate(costs):
-        say(f"pareto: end {k + 1}: minimise {c.label}")
-        runs.append(minimise(evaluate, Objective(c, constraints), x0, lo, hi, method=method,
-                             budget=budget_per_run, history=history, store=store, paths=paths,
-                             progress=say))
+    if store is not None:
+        store.check_meta()
+    say(f"pareto: the two ends, minimise {c1.label} and {c2.label}")
+    ends_out = _scan_stage(evaluate, [(f"end_{k + 1}", Objective(c, constraints), x0)
+                                      for k, c in enumerate(costs)],
+                           lo, hi, method, budget_per_run, base, store, paths, say, runner)
+    runs = [r for r, _ in ends_out]
+    # renumbered: the ends' evaluations are numbered within each end's own history
+    pool = [replace(e, index=k) for k, e in
+            enumerate([*base, *(e for _, evs in ends_out for e in evs)])]
+    evaluated = [e for _, evs in ends_out for e in evs]
+    _write_merged(store, evaluated, Objective(c1, constraints))
     ends = [r.best for r in runs if r.best is not None]
     if len(ends) == 2:
         e_hi, e_lo = c2(ends[0].values), c2(ends[1].values)
+        jobs = []
         for k, eps in enumerate(np.linspace(e_hi, e_lo, n_eps + 2)[1:-1]):
-            if total_budget is not None and len(history) >= total_budget:
-                say(f"pareto: {len(history)} evaluations, the total budget: the scan stops")
+            if total_budget is not None and len(pool) + k * budget_per_run >= total_budget:
+                say(f"pareto: {len(pool)} evaluations + {k} runs of {budget_per_run}: the "
+                    f"total budget {total_budget}; {k} of {n_eps} eps runs")
                 break
             bound = CostBound(f"{c2.label}<={eps:.6g}", c2, eps)
             obj = Objective(c1, (*constraints, bound))
-            ok = [e for e in history if obj.feasible(e)]
+            ok = [e for e in pool if obj.feasible(e)]
             start = min(ok, key=obj.value) if ok else min(
-                (e for e in history if e.ok), key=lambda e: abs(c2(e.values) - eps))
-            say(f"pareto: {k + 1}/{n_eps}: minimise {c1.label} with {bound.label}")
-            runs.append(minimise(evaluate, obj, np.array(start.x), lo, hi, method=method,
-                                 budget=budget_per_run, history=history, store=store,
-                                 paths=paths, progress=say))
-    base = Objective(c1, constraints)
-    feas = [e for e in history if base.feasible(e)]
+                (e for e in pool if e.ok), key=lambda e: abs(c2(e.values) - eps))
+            jobs.append((f"eps_{k + 1:02d}", obj, np.array(start.x)))
+        say(f"pareto: {len(jobs)} eps runs: minimise {c1.label} with {c2.label} <= eps")
+        eps_out = _scan_stage(evaluate, jobs, lo, hi, method, budget_per_run, tuple(pool),
+                              store, paths, say, runner)
+        runs += [r for r, _ in eps_out]
+        evaluated += [e for _, evs in eps_out for e in evs]
+        _write_merged(store, evaluated, Objective(c1, constraints))
+    base_obj = Objective(c1, constraints)
+    allev = [*base, *evaluated]
+    feas = [e for e in allev if base_obj.feasible(e)]
     pts = [(c1(e.values), c2(e.values)) for e in feas]
     front = tuple(feas[i] for i in non_dominated(pts))
-    return ParetoResult(costs, front, tuple(runs), len(history))
+    return ParetoResult(costs, front, tuple(runs), len(allev))
+
+
+def _write_merged(store: EvaluationStore | None, evs, objective: Objective) -> None:
+    """The scan's ``evaluations.csv``: every run's evaluations, end_1 first, renumbered
+    (written to a temporary file and renamed: never half-written)."""
+    if store is None:
+        return
+    text = store.header_text() + "".join(
+        store.row_text(replace(e, index=k), objective) for k, e in enumerate(evs))
+    tmp = store.csv.with_name(store.csv.name + ".part")
+    tmp.write_text(text)
+    tmp.replace(store.csv)
