@@ -16,7 +16,7 @@ from hopleg_pin.studies.costs import (Constraint, Cost, Term, cost_of_transport,
                                       parse_cost)
 from hopleg_pin.studies.tuning import (EvalStatus, Evaluation, EvaluationStore, Objective,
                                        TuneStatus, minimise, non_dominated, pareto_scan,
-                                       stable_width)
+                                       stability_limits, stable_width)
 
 NAMES = ("f", "s", "spectral_radius")
 
@@ -242,6 +242,30 @@ def test_stable_width_interpolates_both_limits():
     assert pieces[0] == pytest.approx((0.05, 0.75))
     assert pieces[1] == pytest.approx((1.0 + 0.1 * 2 / 3, 1.2))
     assert w == pytest.approx(0.7 + 0.2 - 0.1 * 2 / 3)
+    # a located stability limit inside an interval replaces the linear crossing there
+    limits = stability_limits([dict(value=0.7612345, type="neimark_sacker", located=True),
+                               dict(value=0.85, type="branch_fold", located=True),
+                               dict(value=1.07, type="fold", located=False)])
+    assert limits == (0.7612345,)
+    w, pieces = stable_width(pts, limits=limits)
+    assert pieces[0] == pytest.approx((0.05, 0.7612345))
+    assert pieces[1] == pytest.approx((1.0 + 0.1 * 2 / 3, 1.2))
+
+
+def test_evaluators_travel_to_workers():
+    """An evaluator pickles (for a worker process) with its parameters; its progress
+    callback stays behind."""
+    import pickle
+
+    from hopleg_pin.params import load_params
+    from hopleg_pin.studies.tuning import OrbitEvaluator, StableWidthEvaluator
+    p = load_params()
+    for cls in (OrbitEvaluator, StableWidthEvaluator):
+        ev = cls(p, ("control.P",), np.arange(12.0), np.ones(1), progress=lambda m: None)
+        back = pickle.loads(pickle.dumps(ev))
+        assert back.params == p and back.paths == ev.paths
+        assert np.array_equal(back.start_state, ev.start_state)
+        assert back.meta() == ev.meta()
 
 
 # --------------------------------------------------------------------------- the command
