@@ -349,3 +349,53 @@ def test_all_checks_every_study_before_drawing(tmp_path):
     with pytest.raises(PlotError, match="map_E0_Kv.*needed by fig8"):
         make_all(tmp_path / "out", source=src)
     assert not (tmp_path / "out").exists()
+
+
+# ------------------------------------------------------------------ tune runs
+TUNING = ROOT / "docs" / "tuning"
+
+
+def test_tune_history_from_a_shipped_run(tmp_path):
+    """The cost history of docs/tuning/cmske_ratio_A.json: T_c/T in %, the best feasible so
+    far never rises, and it ends on the run's best."""
+    from hopleg_pin.plots.fig_tune import load_tune, tune_history
+    f = tune_history(tmp_path, load_tune(TUNING / "cmske_ratio_A.json"))
+    rows, meta = _check_files(f, {"evaluation", "cost", "drawn_value", "best_feasible_drawn"})
+    result = json.loads((TUNING / "cmske_ratio_A.json").read_text())
+    assert [int(r["evaluation"]) for r in rows] == list(range(1, len(result["history"]) + 1))
+    best = [float(r["best_feasible_drawn"]) for r in rows if r["best_feasible_drawn"]]
+    assert all(b <= a + 1e-12 for a, b in zip(best, best[1:]))
+    assert best[-1] == pytest.approx(100 * result["best"]["cost"], rel=1e-8)
+    assert float(rows[0]["drawn_value"]) == pytest.approx(100 * result["baseline"]["cost"],
+                                                          rel=1e-8)
+    assert meta["cost"] == "cmske_ratio=1" and "%" in meta["axes"][0]["y"]
+
+
+def test_tune_pareto_from_the_shipped_scan(tmp_path):
+    """The shipped front: at least 15 stable orbits, none dominated by another evaluation
+    of the scan that meets its constraints."""
+    from hopleg_pin.plots.fig_tune import load_tune, tune_pareto
+    f = tune_pareto(tmp_path, load_tune(TUNING / "pareto_result.json"))
+    rows, meta = _check_files(f, {"kind", "x_drawn", "y_drawn", "spectral_radius"})
+    front = [r for r in rows if r["kind"] == "front"]
+    cloud = [r for r in rows if r["kind"] == "evaluated" and r["feasible"] == "1"]
+    assert len(front) >= 15 and meta["stable_points"] == len(front)
+    assert all(float(r["spectral_radius"]) < 0.95 for r in front)
+    assert cloud
+    for p in front:     # speed maximised (x), T_c/T minimised (y)
+        x, y = float(p["x_drawn"]), float(p["y_drawn"])
+        assert not any(float(q["x_drawn"]) >= x + 1e-12 and float(q["y_drawn"]) <= y - 1e-12
+                       for q in cloud)
+
+
+def test_tune_figures_need_a_tune_run(tmp_path, capsys):
+    from hopleg_pin.cli import main
+    for argv, word in ((["tune_history"], "needs --from"),
+                       (["tune_history", "--from", str(TUNING / "pareto_result.json")],
+                        "no single cost history"),
+                       (["tune_pareto", "--from", str(TUNING / "cmske_ratio_A.json")],
+                        "not a Pareto scan"),
+                       (["tune_pareto", "--from", str(tmp_path)], "no result.json")):
+        assert main(["plot", *argv, "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and word in err, err

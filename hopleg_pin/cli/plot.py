@@ -13,19 +13,25 @@ __all__ = ["add_parser", "run"]
 #: the studies committed with the repository (absent from a non-editable install)
 SHIPPED_STUDIES = Path(__file__).resolve().parents[2] / "docs" / "studies"
 
-NAMES = ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "trajectory", "all")
+NAMES = ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "trajectory", "tune_history",
+         "tune_pareto", "all")
+#: figures of a hopleg tune run (--from its --out directory or a copy of its result.json)
+TUNE = ("tune_history", "tune_pareto")
 
 
 def add_parser(sub) -> None:
     sp = sub.add_parser(
-        "plot", help="the paper's figures (fig4 ... fig10, all) or a simulation over time "
-                     "(trajectory): PNG, SVG, the CSV drawn from, a JSON of the parameters",
+        "plot", help="the paper's figures (fig4 ... fig10, all), a simulation over time "
+                     "(trajectory) or a tune run (tune_history, tune_pareto): PNG, SVG, the "
+                     "CSV drawn from, a JSON of the parameters",
         description="Figs. 4-6 solve the orbits of A, B, C from the cached touchdown states "
                     "(seconds). Figs. 7-10 are drawn from stored studies: --from DIR (e.g. "
                     "the --out directories of hopleg sweep / map), by default the studies "
                     "shipped in the repository's docs/studies; with --compute they are "
                     "computed anew into resumable stores under --store (the map of Figs. 8 "
-                    "and 10 is the long one; a rerun resumes). Needs the plot extra: "
+                    "and 10 is the long one; a rerun resumes). tune_history and tune_pareto "
+                    "are drawn from a hopleg tune run: --from its --out directory or a copy "
+                    "of its result.json (docs/tuning/*.json). Needs the plot extra: "
                     "pip install -e '.[plot]'.")
     sp.add_argument("name", choices=NAMES, metavar="NAME",
                     help=f"one of {', '.join(NAMES)}")
@@ -35,7 +41,9 @@ def add_parser(sub) -> None:
                     help="figures: a directory holding the stored studies (kv_sweep_case_A, "
                          "e0_sweep_case_A, e0_sweep_case_B, map_E0_Kv as NAME.csv + NAME.json "
                          "or NAME/ stores; an orbit.json there is used for Figs. 5-6); "
-                         "trajectory: a trajectory file or directory of hopleg simulate --out")
+                         "trajectory: a trajectory file or directory of hopleg simulate --out; "
+                         "tune_history, tune_pareto: the --out directory of hopleg tune or "
+                         "its result.json")
     sp.add_argument("--compute", action="store_true",
                     help="compute the studies of Figs. 7-10 instead of drawing them from the "
                          "shipped docs/studies (when no --from is given)")
@@ -58,6 +66,9 @@ def run(args) -> int:
         require_matplotlib()
     except MissingExtra as e:
         raise CliError(str(e)) from None
+    if args.name in TUNE and not args.source:
+        raise CliError(f"{args.name}: needs --from: the --out directory of hopleg tune or its "
+                       f"result.json (e.g. docs/tuning/cmske_ratio_A.json)")
     out = out_dir(args.out)
     source = Path(args.source) if args.source else None
     if source is not None and not source.exists():
@@ -73,9 +84,12 @@ def run(args) -> int:
                                f"stored study echoes")
     if args.levels is not None and args.name not in ("fig10", "all"):
         raise CliError(f"--levels: applies to fig10 (and all) only, not {args.name}")
+    if args.name in TUNE and (args.compute or args.store):
+        raise CliError(f"{args.name}: drawn from a tune run (--from DIR); --compute and "
+                       f"--store apply to the paper's figures")
     if args.compute and source is not None:
         raise CliError("--compute: computes the studies; drop --from DIR to use it")
-    if source is None and not args.compute and args.name != "trajectory" \
+    if source is None and not args.compute and args.name not in ("trajectory", *TUNE) \
             and SHIPPED_STUDIES.is_dir():
         source = SHIPPED_STUDIES
         say(f"plot: drawing from the shipped studies in {source} (--compute to compute "
@@ -83,7 +97,11 @@ def run(args) -> int:
     store = out_dir(args.store, "--store") if args.store else None
     svg = not args.no_svg
     try:
-        if args.name == "trajectory":
+        if args.name in TUNE:
+            from ..plots import fig_tune
+            run_ = fig_tune.load_tune(source)
+            files = [getattr(fig_tune, args.name)(out, run_, svg=svg)]
+        elif args.name == "trajectory":
             files = [_trajectory(args, out, source, svg)]
         elif args.name == "all":
             files = make_all(out, source=source, store=store, svg=svg, levels=args.levels,

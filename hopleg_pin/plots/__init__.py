@@ -13,6 +13,9 @@ fig9       apex, T_c/T, t_per, t_F/t_per, theta_r range against E0      e0_sweep
 fig10      v and T_c/T against x_A - x_G for five E0 levels             map_E0_Kv
 =========  ===========================================================  ==================
 
+The figures of a ``hopleg tune`` run (``tune_history``: its cost history; ``tune_pareto``:
+its Pareto front) are drawn by :mod:`.fig_tune` from the run's output directory.
+
 A study is read from ``source`` (a directory holding it: ``docs/studies`` or the stores of
 ``hopleg sweep/map --out``) or, without a source, computed into ``store/NAME`` by the same
 resumable sweep and map functions the CLI uses (a rerun resumes). Figs. 4-6 solve the
