@@ -62,10 +62,12 @@ def add_parser(sub) -> None:
     sp.add_argument("--pareto-points", type=int, default=15, metavar="N",
                     help="epsilon values between the two ends of the front (default 15)")
     sp.add_argument("--pareto-total", type=int, default=None, metavar="N",
-                    help="stop the Pareto scan once N evaluations are stored (the front is "
-                         "then made of those)")
-    sp.add_argument("--kv-range", default="0:1.3:0.1", metavar="LO:HI:STEP",
-                    help="K_v sweep of the stable_kv_width cost (default 0:1.3:0.1, m)")
+                    help="start eps run k only if the evaluations before the eps stage "
+                         "plus k runs of --budget stay below N")
+    sp.add_argument("--kv-range", default="0:1.4:0.2", metavar="LO:HI:STEP",
+                    help="K_v sweep of the stable_kv_width cost (default 0:1.4:0.2, m; "
+                         "coarse, as its stability limits are located on the branch to "
+                         "~1e-6 whatever the step)")
     sp.add_argument("--out", metavar="DIR",
                     help="write evaluations.csv (one row per evaluation, as made), "
                          "history.csv, result.json (and pareto.csv); rerunning the same "
@@ -112,7 +114,7 @@ def _kv_range(text):
     try:
         lo, hi, step = (float(v) for v in text.split(":"))
     except ValueError:
-        raise CliError(f"--kv-range {text!r}: expected LO:HI:STEP, e.g. 0:1.3:0.1") from None
+        raise CliError(f"--kv-range {text!r}: expected LO:HI:STEP, e.g. 0:1.4:0.2") from None
     if not (lo < hi and step > 0):
         raise CliError(f"--kv-range {text!r}: allowed: LO < HI and STEP > 0")
     return lo, hi, step

@@ -418,8 +418,8 @@ class StableWidthEvaluator(_Shippable):
     kind = "stable_kv_width"
 
     def __init__(self, params: Params, paths: Sequence[str], start_state: np.ndarray,
-                 width: np.ndarray, *, kv_lo: float = 0.0, kv_hi: float = 1.3,
-                 kv_step: float = 0.1, progress: Callable[[str], None] | None = None):
+                 width: np.ndarray, *, kv_lo: float = 0.0, kv_hi: float = 1.4,
+                 kv_step: float = 0.2, progress: Callable[[str], None] | None = None):
         self.params = params
         self.paths = tuple(paths)
         self.start_state = np.asarray(start_state, dtype=float)
