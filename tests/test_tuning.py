@@ -137,6 +137,14 @@ def _csv_rows(d):
     return (d / "evaluations.csv").read_text().splitlines()
 
 
+@pytest.fixture(scope="module")
+def pool2():
+    """Two spawned worker processes, started once for the tests below (no orbit solved)."""
+    from hopleg_pin.studies.parallel import PoolRunner
+    with PoolRunner(2) as pool:
+        yield pool
+
+
 def test_pattern_search_finds_the_constrained_optimum():
     res = minimise(Toy(), toy_objective(), [0.5, 0.5], [0, 0], [3, 3], method="pattern",
                    budget=200)
@@ -146,10 +154,9 @@ def test_pattern_search_finds_the_constrained_optimum():
 
 
 @pytest.mark.parametrize("method", ["pattern", "nelder-mead"])
-def test_two_workers_give_the_serial_run(tmp_path, method):
+def test_two_workers_give_the_serial_run(tmp_path, method, pool2):
     """The same evaluations, in the same order, from the same histories (the toy's
     message records the history each evaluation saw), and the same CSV, row by row."""
-    from hopleg_pin.studies.parallel import PoolRunner
 
     def run(d, runner, budget):
         store = EvaluationStore(d, dict(evaluator="toy"), ("a", "b"), NAMES)
@@ -158,14 +165,13 @@ def test_two_workers_give_the_serial_run(tmp_path, method):
                         runner=runner)
 
     serial = run(tmp_path / "serial", None, 30)
-    with PoolRunner(2) as pool:
-        par = run(tmp_path / "pool", pool, 30)
-        # an interrupted run (here: a budget cut in the middle of a poll) resumes from
-        # its CSV: whole rows only, and the same points as the uninterrupted run
-        run(tmp_path / "cut", pool, 11)
-        cut = _csv_rows(tmp_path / "cut")
-        assert len(cut) == 1 + 11
-        resumed = run(tmp_path / "cut", pool, 30)
+    par = run(tmp_path / "pool", pool2, 30)
+    # an interrupted run (here: a budget cut in the middle of a poll) resumes from its
+    # CSV: whole rows only, and the same points as the uninterrupted run
+    run(tmp_path / "cut", pool2, 11)
+    cut = _csv_rows(tmp_path / "cut")
+    assert len(cut) == 1 + 11
+    resumed = run(tmp_path / "cut", pool2, 30)
     assert [e.x for e in par.trace] == [e.x for e in serial.trace]
     assert [e.message for e in par.trace] == [e.message for e in serial.trace]
     assert par.best.x == serial.best.x and par.status is serial.status
@@ -175,8 +181,7 @@ def test_two_workers_give_the_serial_run(tmp_path, method):
     assert _csv_rows(tmp_path / "cut")[:12] == cut
 
 
-def test_pareto_runs_as_tasks_give_the_serial_front(tmp_path):
-    from hopleg_pin.studies.parallel import PoolRunner
+def test_pareto_runs_as_tasks_give_the_serial_front(tmp_path, pool2):
     c1, c2 = Cost((Term("f1", 1.0),)), Cost((Term("f2", 1.0),))
 
     def scan(d, runner):
@@ -186,8 +191,7 @@ def test_pareto_runs_as_tasks_give_the_serial_front(tmp_path):
                            runner=runner)
 
     serial = scan(tmp_path / "serial", None)
-    with PoolRunner(2) as pool:
-        par = scan(tmp_path / "pool", pool)
+    par = scan(tmp_path / "pool", pool2)
     assert [(e.x, e.message) for e in par.front] == [(e.x, e.message) for e in serial.front]
     assert len(serial.front) >= 6 and serial.evaluations == par.evaluations
     assert _csv_rows(tmp_path / "pool") == _csv_rows(tmp_path / "serial")
