@@ -135,3 +135,24 @@ def test_corrector_gives_up_early_when_it_does_not_contract_and_the_step_is_halv
         # forward difference) and at most max_corrector + 1 per given-up try
         assert q.evaluations <= q.iterations + 1 + 5 * q.failed_steps
         assert q.iterations <= 4
+
+
+def test_tangent_by_fit_saves_the_dF_dp_calls_and_still_passes_the_folds():
+    """The S-shaped branch x^3 - 3x - p = 0 again: with the tangent from the parabola through
+    the last three walk points (far from the folds), the walk lands on the same points and
+    folds, and dF/dp is taken only near the folds (where the corrector needs it)."""
+    def F(u, p):
+        return np.array([u[0] ** 3 - 3 * u[0] - p]), np.array([[3 * u[0] ** 2 - 3]])
+
+    kw = dict(p_end=3.0, bounds=(-3.0, 3.0), ds=0.1, ds_max=0.2,
+              targets=np.arange(-2.9, 3.0, 0.2))
+    exact = pseudo_arclength(F, [-2.0], -2.0, **kw)
+    fit = pseudo_arclength(F, [-2.0], -2.0, tangent_by_fit=True, **kw)
+    assert exact.status is fit.status is ArclengthStatus.COMPLETED
+    assert len(fit.folds) == 2
+    grid = lambda r: [(round(q.p, 9), round(q.u[0], 7)) for q in r.points  # noqa: E731
+                      if q.kind is PointKind.TARGET]
+    assert grid(fit) == grid(exact)
+    assert all(abs(q.u[0] ** 3 - 3 * q.u[0] - q.p) < 1e-9 for q in fit.points)
+    n_fp = lambda r: sum(q.fp_evaluations for q in r.points)  # noqa: E731
+    assert n_fp(fit) < 0.6 * n_fp(exact), (n_fp(fit), n_fp(exact))

@@ -20,7 +20,9 @@ The problem is given by ``F(u, p) -> (r, J)``: the residual and ``J = dF/du`` fr
 (for a periodic orbit: one variational period), raising :class:`SimulationFailed` (or
 returning ``None``) where it cannot be evaluated. ``F_p(u, p, r)`` gives dF/dp (default: a
 forward difference, one more call of ``F``); it is taken once per accepted point for the
-tangent and kept frozen in the next corrector. ``hook(u, p)`` is called once at every
+tangent and kept frozen in the next corrector. With ``tangent_by_fit``, where the corrector
+held p (far from a fold) the tangent is instead the derivative of the parabola through the
+last three walk points, which saves that call (the corrector does not use dF/dp there). ``hook(u, p)`` is called once at every
 accepted point right after the evaluation that converged (the problem can read the
 multipliers from what that evaluation left, at no extra cost); its value is kept on the
 point as ``info``. Every point records what it cost: corrector iterations, calls of ``F``
@@ -262,6 +264,22 @@ class BranchSolver:
         return self.correct(y, c, np.zeros(y.size - 1) if fp is None else fp)
 
 
+def _fp_of_fit(ys: list, Js: np.ndarray) -> np.ndarray | None:
+    """dF/dp (scaled) that makes the tangent at ``ys[-1]`` the derivative of the parabola
+    through the three walk points ``ys`` (by chord length): the null vector of
+    ``[J s, fp]`` is then that tangent, O(ds^2) from the exact one, without an evaluation."""
+    y0, y1, y2 = ys
+    h1, h2 = float(np.linalg.norm(y1 - y0)), float(np.linalg.norm(y2 - y1))
+    if h1 == 0.0 or h2 == 0.0:
+        return None
+    s1, s2 = h1, h1 + h2
+    t = (y0 * (s2 - s1) / (s1 * s2) - y1 * s2 / (s1 * (s2 - s1))
+         + y2 * (2 * s2 - s1) / (s2 * (s2 - s1)))
+    if abs(t[-1]) < 1e-12:
+        return None
+    return -(Js @ t[:-1]) / t[-1]
+
+
 def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
                      direction: float | None = None,
                      bounds: tuple[float, float] | None = None,
@@ -272,7 +290,7 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
                      contraction: float = 0.5, F_p: Callable | None = None,
                      dp_fd: float = 1e-6, hook: Callable | None = None,
                      natural_min: float = 0.3,
-                     previous=None,
+                     previous=None, tangent_by_fit: bool = False,
                      on_point: Callable[[ArclengthPoint], None] | None = None,
                      progress: Callable[[str], None] | None = None) -> ArclengthResult:
     """Walk the branch through the converged ``(u0, p0)``.
@@ -371,6 +389,8 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
         return ArclengthResult(status, tuple(points), msg, tuple(folds), failed_after,
                                solver.p_scale)
 
+    n_u = y.size - 1
+    walked = [y]                    # the last walk points (scaled), for the fitted tangent
     failed = 0
     i_walk = 0                      # index of the last walk point (the polished ones aside)
     for _ in range(max_steps):
@@ -414,7 +434,11 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
             if corr.converged:
                 pt = make_point(corr, PointKind.EXTRA if landing is None else PointKind.TARGET,
                                 failed, float(sigma), t_step)
-                fp_new = solver.F_p(pt.u, pt.p, corr.r)
+                fp_new = None
+                if tangent_by_fit and natural and len(walked) >= 2:
+                    fp_new = _fp_of_fit(walked[-2:] + [corr.y], corr.J * solver.s(n_u))
+                if fp_new is None:
+                    fp_new = solver.F_p(pt.u, pt.p, corr.r)
                 if fp_new is not None:
                     break
                 say(f"arclength: F_p failed at p={pt.p:.6g}")
@@ -454,6 +478,7 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
             f"steps, ds={sigma:.3g})")
         t_prev, sigma_prev = t, float(sigma)
         y, t, fp = corr.y, t_new, fp_new
+        walked = walked[-2:] + [corr.y]
         if p_end is not None and abs(p_new - p_end) <= p_tol:
             return end(ArclengthStatus.COMPLETED, "")
         grow = 2.0 if corr.iterations <= 1 else (1.3 if corr.iterations == 2 else 0.7)

@@ -355,6 +355,7 @@ def sweep_direction(params: Params, path: str, lo: float, hi: float, step: float
         bounds=(lo, hi), targets=grid, scale=SCALE, p_scale=None, ds=step,
         ds_min=step / 64, ds_max=4 * step, max_steps=8 * len(grid) + 40,
         F_p=orbit.F_p, hook=orbit.info, previous=previous, on_point=record,
+        tangent_by_fit=True,
         progress=lambda m: say(f"{path}: {name}: {m}") if m.startswith(
             ("arclength: corrector", "arclength: fold", "arclength: no polished")) else None)
     if res.status is ArclengthStatus.COMPLETED:
