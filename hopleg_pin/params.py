@@ -171,6 +171,9 @@ class Readings:
                                  "U, the mechanical energy) or '2T' (E = 2 T + U: the kinetic "
                                  "energy counted without its 1/2; equals U_s standing still)",
                                  "-", choices=("T", "2T"))
+    stance_dampers: bool = _p("the flight dampers (3)-(4) (-D_B th12', -D_C th23') act in the "
+                              "ground phase too, added to (7)-(8) (false: the paper's (7)-(8))",
+                              "-")
 
 
 @dataclass(frozen=True)
@@ -386,7 +389,8 @@ def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 #: keys added after parameter files and stored studies were written, with the value that
 #: reproduces the behaviour before them (a file without the key means that value)
-_ADDED_LATER = {("readings", "law_kinetic_energy"): "T"}
+_ADDED_LATER = {("readings", "law_kinetic_energy"): "T",
+                ("readings", "stance_dampers"): False}
 
 
 def params_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Params:

@@ -19,6 +19,11 @@ unchanged):
 - ``E0_above_standing``: E_law = E - U_s (E0 the energy above standing still);
 - ``E_frozen_td+``/``E_frozen_td-``: E_law = E just after / before the touchdown impact,
   held for the whole stance;
+- ``E_frozen_mid``: E_law = E until mid-stance (the CoM's lowest point, z_G' crossing from
+  negative to positive), then held at that value for the rest of the stance. Located on the
+  integrator's stage evaluations (the first evaluation in the stance with z_G' >= 0), not
+  by an event: the freezing instant is off by at most one step (~0.1-0.5 ms of a ~170 ms
+  stance);
 - ``E_no_wheel_spin``: E_law = E - J_r thr'^2 / 2;
 - ``stance_dampers``: the flight dampers (3)-(4) act in the ground phase too (added to
   (7)-(8)).
@@ -68,7 +73,19 @@ def law_energy_fn(name):
         return lambda c, x: c.energy.value(x) - 0.5 * c._jr * float(x[11]) ** 2
     if name in ("E_frozen_td+", "E_frozen_td-"):
         return lambda c, x: c._e_frozen
+    if name == "E_frozen_mid":
+        return _e_frozen_mid
     return None
+
+
+def _e_frozen_mid(c, x):
+    """E until the CoM's lowest point in the stance, then E there (held)."""
+    if c._e_frozen is not None:
+        return c._e_frozen
+    E = c.energy.value(x)
+    if c._leg.com_velocity(x[:6], x[6:])[1] >= 0.0:
+        c._e_frozen = E
+    return E
 
 
 @contextlib.contextmanager
@@ -82,10 +99,10 @@ def hypothesis(name: str, fd_jacobians: bool = False):
     law_E = law_energy_fn(name)
     dampers = name == "stance_dampers"
 
-    def values(self, x, mode, qp=None, vp=None, E=None):
+    def values(self, x, mode, qp=None, vp=None, E=None, xl=None):
         if law_E is not None:
             E = law_E(self, x)
-        MB, MC, MD = _orig["values"](self, x, mode, qp, vp, E)
+        MB, MC, MD = _orig["values"](self, x, mode, qp, vp, E, xl)
         if dampers:
             MB -= self._DB * float(x[9])
             MC -= self._DC * float(x[10])
@@ -103,6 +120,8 @@ def hypothesis(name: str, fd_jacobians: bool = False):
             g._e_frozen = self.energy(out)
         elif name == "E_frozen_td-":
             g._e_frozen = self.energy(x)
+        elif name == "E_frozen_mid":
+            g._e_frozen = None      # E follows the state until the next mid-stance
         return out
 
     orig_init = ls.LegHybridSystem.__init__
@@ -112,6 +131,7 @@ def hypothesis(name: str, fd_jacobians: bool = False):
         g = self.ground_controller
         _prep(g, leg)
         g._DB, g._DC = float(leg.params.control.DB), float(leg.params.control.DC)
+        g._e_frozen = None
 
     try:
         if name != "default":
@@ -125,7 +145,7 @@ def hypothesis(name: str, fd_jacobians: bool = False):
 
 
 HYPOTHESES = ("default", "E=2T+U", "E0_above_standing", "E_frozen_td+", "E_frozen_td-",
-              "E_no_wheel_spin", "stance_dampers")
+              "E_frozen_mid", "E_no_wheel_spin", "stance_dampers")
 
 
 def params_for(case: str, extra: dict):

@@ -225,6 +225,8 @@ ALL_READINGS += [{"readings.pi_a": a, "readings.pi_a_wheel_spin": True}
                  for a in ("absolute", "relative")]
 ALL_READINGS += [{"readings.law_kinetic_energy": "2T", "readings.stance_wheel_angle": w}
                  for w in ("absolute", "hip")]
+ALL_READINGS += [{"readings.stance_dampers": True, "readings.energy_law": e}
+                 for e in ("sgn", "extension_only")]
 STANCE_MODES = [("stance", a, b) for a in (-1, 0, 1) for b in (-1, 0, 1)]
 
 
@@ -287,6 +289,23 @@ def test_law_energy_2T_is_E_plus_T(law_system):
         q, v = x[:6], x[6:]
         T = 0.5 * float(v @ s.leg.mass_matrix(q) @ v)
         assert s.law_energy.value(x) - s.energy(x) == pytest.approx(T, rel=1e-11)
+
+
+def test_stance_dampers_add_the_flight_dampers(law_system):
+    """Reading stance_dampers = true: the ground torques are those of (7)-(9) plus
+    -D_B th12' at the ankle and -D_C th23' at the knee, whose power -D_B th12'^2 -
+    D_C th23'^2 is never positive; false: no extra torque."""
+    s = law_system
+    p = s.leg.params
+    plain = LegHybridSystem(Leg(params_with(p, **{"readings.stance_dampers": False})))
+    on = p.readings.stance_dampers
+    for x in _states(s, 3, 18):
+        for mode in (("stance", 1, -1), ("stance", -1, 1), ("stance", 0, 1)):
+            d = np.array(s.ground_controller.values(x, mode)) - \
+                np.array(plain.ground_controller.values(x, mode))
+            want = [-p.control.DB * x[9], -p.control.DC * x[10], 0.0] if on else [0, 0, 0]
+            np.testing.assert_allclose(d, want, rtol=1e-12, atol=1e-9)
+            assert d[0] * x[9] + d[1] * x[10] <= 0.0
 
 
 def test_springs_jacobian_and_energy_gradient_fd(system):

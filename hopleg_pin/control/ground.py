@@ -10,13 +10,16 @@
 - (9) wheel: M_D = -P_r th_r - D_r th_r' with th_r the absolute wheel angle, or (reading
   ``stance_wheel_angle = 'hip'``) the hip angle between wheel and thigh relative to its
   standing value.
+- Reading ``stance_dampers = true``: the flight dampers (3)-(4), -D_B th12' and -D_C th23',
+  act in the ground phase too (added to (7)-(8); the paper's introduction speaks of an
+  "active spring-damper system" in the ground phase).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..body.coords import ANKLE, HIP, KNEE, NQ, NX, THR, T_PIN, to_pin
+from ..body.coords import ANKLE, DTH12, DTH23, HIP, KNEE, NQ, NX, THR, T_PIN, to_pin
 from ..body.energy import Energy
 
 __all__ = ["GroundController", "hip_rest_angle"]
@@ -36,6 +39,8 @@ class GroundController:
         self.Pr, self.Dr = float(c.Pr), float(c.Dr)
         self.extension_only = readings.energy_law == "extension_only"
         self.wheel_angle_is_hip = readings.stance_wheel_angle == "hip"
+        # the flight dampers (3)-(4) in the ground phase too (0: the paper's (7)-(8))
+        self.DB, self.DC = (float(c.DB), float(c.DC)) if readings.stance_dampers else (0.0, 0.0)
         self.hip_rest = float(hip_rest)
         self.energy = energy
         # (9): d th_r / dq (= d th_r' / dv), constant
@@ -80,7 +85,11 @@ class GroundController:
         s12, s23 = self._mode_signs(mode)
         a = -self.PE * (E - self.E0)
         th, thd = self.wheel_angle(x, qp, vp)
-        return a * s12, a * s23, -self.Pr * th - self.Dr * thd
+        MB, MC = a * s12, a * s23
+        if self.DB or self.DC:
+            MB -= self.DB * x.item(DTH12)
+            MC -= self.DC * x.item(DTH23)
+        return MB, MC, -self.Pr * th - self.Dr * thd
 
     def torques(self, x: np.ndarray, mode, qp=None, vp=None) -> np.ndarray:
         """Control torques in the stance mode ``mode`` at x, Pinocchio joint order [N m]."""
@@ -95,6 +104,8 @@ class GroundController:
         PE = self.PE
         np.multiply(dE, -PE * s12, out=J[ANKLE])   # s = 0 (stuck or not acting): a zero row
         np.multiply(dE, -PE * s23, out=J[KNEE])
+        J[ANKLE, DTH12] -= self.DB
+        J[KNEE, DTH23] -= self.DC
         return self.values(x, mode, qp, vp, E), J
 
     def torques_jacobian(self, x: np.ndarray, mode, qp=None,
