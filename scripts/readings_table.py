@@ -48,10 +48,13 @@ READINGS = {
     # the two switches that each move case A toward the paper's t_F/t_per and z_B, together
     "extension_only + hip": {"readings.energy_law": "extension_only",
                              "readings.stance_wheel_angle": "hip"},
-    # issue 13: the energy bookkeeping (the other hypotheses were simulated only:
+    # issue 13: the energy bookkeeping (E0 above standing, E frozen at touchdown or at
+    # mid-stance and E without the wheel's spin were simulated only:
     # scripts/explore_energy_readings.py)
     "law_kinetic_energy = 2T": {"readings.law_kinetic_energy": "2T"},
     "2T + hip": {"readings.law_kinetic_energy": "2T", "readings.stance_wheel_angle": "hip"},
+    # the flight dampers (3)-(4) also in the ground phase ("active spring-damper system")
+    "stance_dampers = true": {"readings.stance_dampers": True},
 }
 ROUTES = {"simulate": SIM_ROUTE, "ppi": PPI_ROUTE}
 
@@ -151,6 +154,54 @@ def score_table(results: dict) -> str:
     return "\n".join(lines)
 
 
+def command_for(reading: str) -> str:
+    """The command that scores ``reading`` (this script), with its ``--set`` switches."""
+    sets = " ".join(f"--set {k}={str(v).lower() if isinstance(v, bool) else v}"
+                    for k, v in READINGS[reading].items())
+    return f'`python scripts/readings_table.py --only "{reading}"`' + (
+        f" (switches: `{sets}`)" if sets else " (`hopleg paper-check --json`)")
+
+
+def summary_table(results: dict, simulated: dict | None = None) -> str:
+    """Readings (rows) against the score and the key claims; ``simulated``: the rows of
+    scripts/explore_energy_readings.py (simulation only, not scored)."""
+    head = ("| reading | passed | t_F/t_per A (paper ~0.70) | t_F/t_per B (~0.75) "
+            "| min z_B A / B (> 0) | theta_r range A (< 12 deg) | stable A / B / C | command |")
+    lines = [head, "|" + "---|" * 8]
+
+    def yes(r):
+        if r is None or not r.get("converged"):
+            return "no orbit"
+        return "yes" if r["stable"] else f"no ({r['spectral_radius']:.2f})"
+
+    for n in READINGS:
+        e = results.get(n, {})
+        if "claims" not in e:
+            continue
+        cs = e["cases"]
+        A, B = cs.get("A", {}), cs.get("B", {})
+        ff = [f"{c['flight_fraction']:.3f}" if c.get("converged") else "-" for c in (A, B)]
+        zb = " / ".join(f"{100 * c['min_ankle_height']:+.1f} cm" if c.get("converged")
+                        else "-" for c in (A, B))
+        wr = f"{A['theta_r_range_deg']:.1f} deg" if A.get("converged") else "-"
+        st = " / ".join(yes(cs.get(k)) for k in "ABC")
+        lines.append(f"| `{n}` | **{e['passed_count']}/{e['total']}** | {ff[0]} | {ff[1]} | "
+                     f"{zb} | {wr} | {st} | {command_for(n)} |")
+    for key, r in (simulated or {}).items():
+        name, case = key.rsplit("/", 1)
+        if name == "default" or "flight_fraction" not in r:
+            continue
+        ff = f"{r['flight_fraction']:.3f}"
+        settled = "settled" if r["settle"] < 1e-3 else f"not settled ({r['settle']:.0e})"
+        cmd = (f"`python scripts/explore_energy_readings.py --cases {case} --hops {r['hops']} "
+               f"--only {name.split(' + ')[0]}{' --hip' if ' + hip' in name else ''}`")
+        lines.append(f"| `{name}` (simulation only, {case}, {r['hops']} hops, {settled}) "
+                     f"| not scored | {ff if case == 'A' else '-'} | {ff if case == 'B' else '-'} "
+                     f"| {100 * r['min_zB']:+.1f} cm ({case}) "
+                     f"| {r['wheel_range_deg']:.1f} deg ({case}) | - | {cmd} |")
+    return "\n".join(lines)
+
+
 def case_table(results: dict) -> str:
     head = ("| reading | case | found by | stable | spectral radius | v (m/s) | t_F/t_per "
             "| theta_r range | min z_B | T_c/T | E at touchdown |")
@@ -207,7 +258,10 @@ def main() -> int:
         tmp = args.out.with_name(args.out.name + ".part")
         tmp.write_text(json.dumps(results, indent=1) + "\n")
         tmp.replace(args.out)
-    text = score_table(results) + "\n\n" + case_table(results)
+    sim_path = Path("docs/energy_hypotheses.json")
+    simulated = json.loads(sim_path.read_text()) if sim_path.exists() else {}
+    text = (summary_table(results, simulated) + "\n\n" + score_table(results) + "\n\n"
+            + case_table(results))
     if "claims" in results.get("default", {}):
         text = detail_table(results["default"], "default") + "\n\n" + text
     print(text)

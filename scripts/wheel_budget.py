@@ -93,6 +93,18 @@ def main() -> int:
           f"share J_r thr' from {Jr * thrd[i_lo]:+.3f} to {Jr * thrd[-1]:+.3f}")
     print(f"  tiptoe-CoM tilt: lift-off {tilt[i_lo]:+.1f} deg, touchdown {tilt[0]:+.1f} deg, "
           f"change in flight {tilt[fl_mask][-1] - tilt[i_lo]:+.1f} deg")
+    # the rigid-swing estimate: in flight L_G is conserved and only the hip is actuated
+    # ((3)-(4) are passive dampers), so turning the rest of the leg about G by dphi turns the
+    # wheel by -(I_G - J_r) / J_r dphi (I_G: the locked inertia about G at lift-off)
+    _, _, qp, vp = sysm._pin_state(X[i_lo])
+    pin.ccrba(sysm.model, sysm.data, qp, vp)
+    ratio = (sysm.data.Ig.inertia[1, 1] - Jr) / Jr
+    swing = abs(tilt[fl_mask][-1] - tilt[i_lo])
+    print(f"  rigid-swing estimate: (I_G - J_r) / J_r = {ratio:.2f} (I_G = "
+          f"{sysm.data.Ig.inertia[1, 1]:.3f} kg m^2 at lift-off, J_r = {Jr:.3f}): the flight "
+          f"change of the tiptoe-CoM line, {swing:.1f} deg, made by turning the leg as one "
+          f"body turns the wheel by {ratio * swing:.1f} deg; a wheel range < 12 deg allows "
+          f"{12 / ratio:.1f} deg, or needs J_r >= {ratio * Jr * swing / 12:.2f} kg m^2 (the rest unchanged)")
     return 0
 
 
