@@ -260,10 +260,10 @@ def main() -> int:
         tmp.replace(args.out)
     sim_path = Path("docs/energy_hypotheses.json")
     simulated = json.loads(sim_path.read_text()) if sim_path.exists() else {}
-    text = (summary_table(results, simulated) + "\n\n" + score_table(results) + "\n\n"
-            + case_table(results))
+    text = score_table(results) + "\n\n" + case_table(results)
     if "claims" in results.get("default", {}):
         text = detail_table(results["default"], "default") + "\n\n" + text
+    text = summary_table(results, simulated) + "\n\n" + text
     print(text)
     if args.doc is not None:
         update_doc(args.doc, text)

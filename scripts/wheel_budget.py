@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Where the wheel of a case's orbit turns: its angle, rate and the hip torque per phase.
 
-    python scripts/wheel_budget.py [--case A] [--set PATH=VALUE ...]
+    python scripts/wheel_budget.py [--case A] [--set PATH=VALUE ...] [--reading NAME]
 
 One period of the cached orbit (start policy of ``hopleg orbit``), sampled at 1 ms: the
 wheel angle range within stance and within flight, thr' at touchdown and lift-off, the
@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from hopleg_pin import load_params
+from hopleg_pin.body.coords import state_to_pin
 from hopleg_pin.hybrid.simulate import simulate
 from hopleg_pin.params import parse_value, replace_path
 from hopleg_pin.studies.start import start_orbit
@@ -29,17 +30,32 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--case", default="A")
     ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--reading", metavar="NAME",
+                    help="start Newton from this reading's touchdown state in "
+                         "docs/readings.json (scripts/readings_table.py) instead of the start "
+                         "policy of hopleg orbit")
     args = ap.parse_args()
     p = load_params()
     for item in args.set:
         k, v = item.split("=", 1)
         p = replace_path(p, k, parse_value(v))
     p = p.case(args.case)
-    st = start_orbit(p, args.case)
-    if not st.converged:
-        print(f"no orbit: {st.message}")
-        return 1
-    sim = simulate(p, hops=1, x0=st.orbit.touchdown_state, sample_dt=1e-3)
+    if args.reading:
+        import json
+        from pathlib import Path
+        from hopleg_pin.studies.orbit import find_orbit
+        entry = json.loads(Path("docs/readings.json").read_text())[args.reading]
+        orbit = find_orbit(p, np.array(entry["cases"][args.case]["touchdown_state"]))
+        if not orbit.converged:
+            print(f"no orbit: Newton from the stored state: {orbit.status}")
+            return 1
+    else:
+        st = start_orbit(p, args.case)
+        if not st.converged:
+            print(f"no orbit: {st.message}")
+            return 1
+        orbit = st.orbit
+    sim = simulate(p, hops=1, x0=orbit.touchdown_state, sample_dt=1e-3)
     tr = sim.trajectory
     sysm = __import__("hopleg_pin.hybrid.leg_system", fromlist=["x"]).LegHybridSystem(
         __import__("hopleg_pin.body.leg", fromlist=["x"]).Leg(p))
@@ -50,14 +66,13 @@ def main() -> int:
     thr, thrd = tr.q[:, 5], tr.v[:, 5]
     LG, com = [], []
     for x in X:
-        q, v, qp, vp = sysm._pin_state(x)
+        qp, vp = state_to_pin(x)
         hg = pin.computeCentroidalMomentum(sysm.model, sysm.data, qp, vp)
         LG.append(hg.angular[1])
         com.append(sysm.data.com[0][[0, 2]].copy())
     LG, com = np.array(LG), np.array(com)
     c = p.control
-    pi_a = np.array([sysm.flight_signals(x[:6].tolist(), x[6:].tolist()).Pi_A
-                     for x in X[fl_mask]])
+    pi_a = np.array([sysm.flight_signals(x)[2] for x in X[fl_mask]])
     x_delta = c.P_Pi * pi_a - c.Kv
     tilt = np.degrees(np.arctan2(com[:, 0] - tr.q[:, 0], com[:, 1] - tr.q[:, 1]))
 
@@ -96,7 +111,7 @@ def main() -> int:
     # the rigid-swing estimate: in flight L_G is conserved and only the hip is actuated
     # ((3)-(4) are passive dampers), so turning the rest of the leg about G by dphi turns the
     # wheel by -(I_G - J_r) / J_r dphi (I_G: the locked inertia about G at lift-off)
-    _, _, qp, vp = sysm._pin_state(X[i_lo])
+    qp, vp = state_to_pin(X[i_lo])
     pin.ccrba(sysm.model, sysm.data, qp, vp)
     ratio = (sysm.data.Ig.inertia[1, 1] - Jr) / Jr
     swing = abs(tilt[fl_mask][-1] - tilt[i_lo])
