@@ -162,6 +162,10 @@ def command_for(reading: str) -> str:
         f" (switches: `{sets}`)" if sets else " (`hopleg paper-check --json`)")
 
 
+#: simulated hypotheses (scripts/explore_energy_readings.py) that became scored readings
+SCORED_AS = {"E=2T+U": "law_kinetic_energy = 2T", "stance_dampers": "stance_dampers = true"}
+
+
 def summary_table(results: dict, simulated: dict | None = None) -> str:
     """Readings (rows) against the score and the key claims; ``simulated``: the rows of
     scripts/explore_energy_readings.py (simulation only, not scored)."""
@@ -189,7 +193,8 @@ def summary_table(results: dict, simulated: dict | None = None) -> str:
                      f"{zb} | {wr} | {st} | {command_for(n)} |")
     for key, r in (simulated or {}).items():
         name, case = key.rsplit("/", 1)
-        if name == "default" or "flight_fraction" not in r:
+        if name == "default" or "flight_fraction" not in r or \
+                "claims" in results.get(SCORED_AS.get(name, ""), {}):
             continue
         ff = f"{r['flight_fraction']:.3f}"
         settled = "settled" if r["settle"] < 1e-3 else f"not settled ({r['settle']:.0e})"

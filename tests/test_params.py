@@ -77,6 +77,26 @@ def test_swap_spring_stiffness_reading(tmp_path):
     assert (p.kB, p.kC) == (1300.0, 1200.0)
 
 
+@pytest.mark.parametrize("line, field, before", [
+    ('law_kinetic_energy = "T"\n', "law_kinetic_energy", "T"),
+    ("stance_dampers = false", "stance_dampers", False)])
+def test_reading_added_later_defaults_to_the_earlier_behaviour(tmp_path, line, field, before):
+    """A file written before a reading existed (the line left out) loads with the value
+    that reproduces the model before it, and the orbit-cache digest is unchanged."""
+    from hopleg_pin.studies.cache import params_digest
+    text = DEFAULT_TEXT
+    start = text.index(line)
+    end = text.index("\n", start) + 1
+    p = load_params(write(tmp_path, text[:start] + text[end:]))
+    assert getattr(p.readings, field) == before
+    assert params_digest(p) == params_digest(load_params())
+
+
+def test_stance_dampers_reading(tmp_path):
+    p = load_edit(tmp_path, "stance_dampers = false", "stance_dampers = true")
+    assert p.readings.stance_dampers is True
+
+
 # --------------------------------------------------------------------------- rejections
 
 def test_unknown_key(tmp_path):
