@@ -33,6 +33,7 @@ from scipy.integrate import DOP853
 from scipy.optimize import brentq
 
 __all__ = ["Guard", "Transition", "Mode", "HybridSystem", "Arc", "EventRecord", "RunStatus",
+           "ModeInconsistent",
            "HybridRun", "run_hybrid", "central_differences"]
 
 Vector = np.ndarray
@@ -112,6 +113,15 @@ class RunStatus(str, Enum):
     TIME_LIMIT = "time_limit"          # t_max reached
     INTEGRATOR_FAILED = "integrator_failed"
     SLIDING = "sliding"                # a Filippov sliding mode the system does not model
+    INCONSISTENT = "inconsistent"      # a mode with no solution (Painleve's paradox of friction)
+
+
+class ModeInconsistent(np.linalg.LinAlgError):
+    """A mode's vector field or reset has no solution at a state (e.g. the sliding contact of
+    Painleve's paradox: the normal force would have to be negative to keep the contact);
+    raised by a system's callables, it ends the run with :attr:`RunStatus.INCONSISTENT`."""
+
+    status = RunStatus.INCONSISTENT
 
 
 @dataclass
@@ -271,8 +281,37 @@ def _start_only(t0: float, y0: np.ndarray):
     return [t0], [y0], []
 
 
+def _failure(e: Exception) -> RunStatus:
+    """The status of a run whose mode could not be evaluated."""
+    return getattr(e, "status", RunStatus.INTEGRATOR_FAILED)
+
+
 #: a guard within this of zero counts as on its surface (disarmed, or coincident)
 _ON_SURFACE = 1e-12
+
+
+#: where a guard leaving its surface is sampled within the step (fractions of the step):
+#: geometric near the start (which way it leaves), uniform after (whether it comes back)
+_DEPARTURE_SAMPLES = (1e-6, 1e-4, 1e-2) + tuple(k / 16.0 for k in range(1, 16))
+
+
+def _departure(g: Guard, dense, n: int, t0: float, t1: float, h1: float):
+    """(h at departure, bracket) of a guard on its surface at t0 and off it at t1, from the
+    step's dense output: h at the first sample off the surface (its sign says which way the
+    guard left), and (ta, ha, tb, hb) around the first return across the surface within the
+    step (ha of the departure's sign, hb of the other), or None when there is none."""
+    h_dep, last = None, None
+    for fr in _DEPARTURE_SAMPLES + (1.0,):
+        t = t1 if fr == 1.0 else t0 + fr * (t1 - t0)
+        h = h1 if fr == 1.0 else g(dense(t)[:n])
+        if abs(h) <= _ON_SURFACE:
+            continue
+        if h_dep is None:
+            h_dep = h
+        elif h * h_dep < 0.0:
+            return h_dep, (last[0], last[1], t, h)
+        last = (t, h)
+    return h_dep, None
 
 
 def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float,
@@ -312,9 +351,13 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
         # step-size control on the state only: Phi rides on the steps the state needs (a huge
         # atol takes its entries out of the error norm); the FD twin checks its accuracy
         atol = np.concatenate([np.full(n, atol), np.full(n * n, 1e12)])
-    solver = DOP853(fun, t0, y0, t_bound, rtol=rtol, atol=atol, max_step=max_step)
     guards = [tr.guard for tr in mode.transitions]
-    h_prev = [g(x0) for g in guards]
+    try:
+        solver = DOP853(fun, t0, y0, t_bound, rtol=rtol, atol=atol, max_step=max_step)
+        h_prev = [g(x0) for g in guards]
+    except np.linalg.LinAlgError as e:
+        return _start_only(t0, y0) + (None, _failure(e),
+                                      f"a guard failed at the start t={t0:.9g} s: {e}", ())
     for i, tr in enumerate(mode.transitions):
         # a failure surface (a fall) already passed at the start: the run is over at once
         if tr.status is not None and tr.guard.direction * h_prev[i] > 0.0:
@@ -334,7 +377,7 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
         except np.linalg.LinAlgError as e:
             # a vector field that cannot be evaluated (e.g. a singular holding-torque system
             # of a stuck mode) ends the run with a status, like any integrator failure
-            return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, \
+            return ts, xs, interps, None, _failure(e), \
                 f"right-hand side failed near t={solver.t:.9g} s: {e}", ()
         if solver.status == "failed":
             return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, str(msg), ()
@@ -348,13 +391,19 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
         try:
             h_new = [g(y_new[:n]) for g in guards]
         except np.linalg.LinAlgError as e:
-            return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, \
+            return ts, xs, interps, None, _failure(e), \
                 f"a guard failed at t={t_new:.9g} s: {e}", ()
         for i, g in enumerate(guards):
             if not armed[i]:
                 if abs(h_new[i]) > _ON_SURFACE:
+                    # the guard leaves its surface in this step: which way it left, and
+                    # whether it came back across within the same step (a short excursion
+                    # the step's end alone does not show)
+                    if dense is None:
+                        dense = solver.dense_output()
+                    h_dep, bracket = _departure(g, dense, n, ts[-1], t_new, h_new[i])
                     if just_fired is not None and g.name == just_fired[0] and \
-                            h_new[i] * just_fired[1] > 0.0:
+                            h_dep * just_fired[1] > 0.0:
                         # left zero on the side the guard fires toward: the new vector field
                         # sends the state straight back (a Filippov sliding mode)
                         return ts, xs, interps, None, RunStatus.SLIDING, \
@@ -362,6 +411,18 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
                             f"(sliding on its switching surface)", ()
                     armed[i] = True
                     h_prev[i] = h_new[i]
+                    if bracket is not None and g.crossed(bracket[1], bracket[3]):
+                        ta, ha, tb, _ = bracket
+                        try:
+                            tc = brentq(lambda s: g(dense(s)[:n]), ta, tb, xtol=1e-15,
+                                        rtol=1e-15, maxiter=200)
+                        except (ValueError, RuntimeError) as e:
+                            return ts, xs, interps, None, RunStatus.INTEGRATOR_FAILED, \
+                                f"locating {g.name!r} in [{ta}, {tb}] failed: {e}", ()
+                        side = math.copysign(1.0, ha)
+                        crossings.append((i, tc, side))
+                        if tc < hit_t:
+                            hit, hit_t, hit_side = i, tc, side
                 continue
             if g.crossed(h_prev[i], h_new[i]):
                 if dense is None:
@@ -436,17 +497,24 @@ def run_hybrid(system: HybridSystem, mode_key: Hashable, x0: Vector, *, t0: floa
             events.append(EventRecord(tr.guard.name, t, key, None, x_minus, x_minus,
                                       coincident=coincident))
             return HybridRun(tr.status, arcs, events, f"{tr.guard.name} at t={t:.6g} s")
-        x_plus = np.asarray(tr.reset(x_minus), dtype=float)
-        new_key = tr.target(x_minus)
-        rec_kw = {}
-        if variational:
-            new_mode = system.mode(new_key)
-            g = tr.guard
-            rec_kw = dict(
-                f_minus=mode.rhs(x_minus), f_plus=new_mode.rhs(x_plus),
-                g_x=(np.eye(n) if tr.reset_jacobian is None else tr.reset_jacobian(x_minus)),
-                h_x=(g.grad(x_minus) if g.grad is not None
-                     else central_differences(g.fn, x_minus)[0]))
+        try:
+            x_plus = np.asarray(tr.reset(x_minus), dtype=float)
+            new_key = tr.target(x_minus)
+            rec_kw = {}
+            if variational:
+                new_mode = system.mode(new_key)
+                g = tr.guard
+                rec_kw = dict(
+                    f_minus=mode.rhs(x_minus), f_plus=new_mode.rhs(x_plus),
+                    g_x=(np.eye(n) if tr.reset_jacobian is None
+                         else tr.reset_jacobian(x_minus)),
+                    h_x=(g.grad(x_minus) if g.grad is not None
+                         else central_differences(g.fn, x_minus)[0]))
+        except np.linalg.LinAlgError as e:
+            events.append(EventRecord(tr.guard.name, t, key, None, x_minus, x_minus,
+                                      coincident=coincident))
+            return HybridRun(_failure(e), arcs, events,
+                             f"{tr.guard.name} at t={t:.9g} s: {e}")
         ev = EventRecord(tr.guard.name, t, key, new_key, x_minus, x_plus,
                          coincident=coincident, **rec_kw)
         events.append(ev)

@@ -38,7 +38,7 @@ import pinocchio as pin
 
 from ..body.coords import NQ, NX, T_INV, state_to_pin
 from ..control import FLIGHT, is_stance, stance_signs
-from .engine import Guard, RunStatus, Transition, central_differences
+from .engine import Guard, ModeInconsistent, RunStatus, Transition, central_differences
 
 __all__ = ["SlipModel", "is_sliding", "sliding_sign"]
 
@@ -91,10 +91,23 @@ class SlipModel:
         W[:2] = self.n - sigma * self.mu * self.t
         a0 = np.linalg.solve(M, tau - b)
         mW = np.linalg.solve(M, W)
-        den = float(self.n @ mW[:2])
-        # den > 0: the normal force is determined (no Painleve paradox for this mu)
+        den = self._normal_compliance(mW, sigma, "sliding stance")
         Fn = -float(self.n @ a0[:2]) / den
         return a0 + Fn * mW, Fn, -sigma * self.mu * Fn
+
+    def _normal_compliance(self, mW: np.ndarray, sigma: int, what: str) -> float:
+        """n . M^-1 w, w = n - sigma mu t: the normal acceleration (velocity) per unit normal
+        force (impulse) of the sliding toe, G_nn - sigma mu G_nt with G the toe's block of
+        M^-1. It is positive unless mu |G_nt| > G_nn: then no pushing normal force keeps the
+        sliding contact, or one keeps it with the wrong sign (Painleve's paradox), and the
+        mode is inconsistent: :class:`ModeInconsistent` (the run ends ``inconsistent``)."""
+        den = float(self.n @ mW[:2])
+        if not den > 0.0:
+            raise ModeInconsistent(
+                f"Painleve's paradox: {what} of the tiptoe (sigma = {sigma:+d}) at mu = "
+                f"{self.mu:g} has normal compliance G_nn - sigma mu G_nt = {den:.4g} <= 0 "
+                f"(no consistent normal force)")
+        return den
 
     def rhs(self, x: np.ndarray, key) -> np.ndarray:
         a, _, _ = self.solve(x, key)
@@ -188,7 +201,7 @@ class SlipModel:
         W = np.zeros(NQ)
         W[:2] = self.n - sigma * self.mu * self.t
         mW = np.linalg.solve(M, W)
-        Pn = -float(self.n @ vp[:2]) / float(self.n @ mW[:2])
+        Pn = -float(self.n @ vp[:2]) / self._normal_compliance(mW, sigma, "sliding impact")
         out = np.empty(NX)
         out[:NQ] = x[:NQ]
         out[NQ:] = T_INV.dot(vp + Pn * mW)
