@@ -43,7 +43,7 @@ def main() -> None:
     base = load_params().case("A")
     cur = dict(slope_deg=float(end["value"]), radius=float(end["spectral_radius"]),
                state=[float(end[f"x{i}"]) for i in range(12)])
-    path, step, status = [], 1.0, "bound reached"
+    path, step, status, limit = [], 1.0, "bound reached", None
     while True:
         nxt = cur["slope_deg"] + sgn * step
         if abs(nxt) > 30.0:
@@ -69,12 +69,13 @@ def main() -> None:
                     hi = mid
                 else:
                     lo = mid
+            limit = [lo["slope_deg"], hi["slope_deg"]]
             status = f"stability lost between {lo['slope_deg']:.3f} and " \
                      f"{hi['slope_deg']:.3f} deg (radius {lo['radius']:.4f} -> " \
                      f"{hi['radius']:.4f})"
             break
         cur, step = o, min(1.0, 2 * step)
-    res = dict(direction=a.direction, status=status, path=path)
+    res = dict(direction=a.direction, status=status, limit=limit, path=path)
     print(status)
     if a.out:
         Path(a.out).write_text(json.dumps(res, indent=1))

@@ -349,3 +349,91 @@ def test_all_checks_every_study_before_drawing(tmp_path):
     with pytest.raises(PlotError, match="map_E0_Kv.*needed by fig8"):
         make_all(tmp_path / "out", source=src)
     assert not (tmp_path / "out").exists()
+
+
+# ------------------------------------------------------------------ issue 12: beyond the paper
+def test_slope_figure_from_docs_studies(tmp_path):
+    files = make_figure("slope", tmp_path, source=STUDIES, svg=False)
+    rows, meta = _check_files(files, {"kind", "slope_deg", "stable", "spectral_radius",
+                                      "mean_velocity_m_per_s", "cmske_ratio",
+                                      "flight_fraction", "min_ankle_height_m"})
+    stored = json.loads((STUDIES / "slope_sweep_case_A.json").read_text())
+    sweep = [r for r in rows if r["kind"] == "sweep"]
+    assert len(sweep) == stored["points"]
+    # stable <=> spectral radius < 1 on every orbit drawn
+    assert all(int(r["stable"]) == (float(r["spectral_radius"]) < 1.0) for r in rows)
+    # the located uphill limit lies between the last stable and the first unstable orbit
+    lo, hi = meta["stability_limits"]["up"]["bracket"]
+    up = sorted((float(r["slope_deg"]), float(r["spectral_radius"])) for r in rows
+                if float(r["slope_deg"]) >= 10.0)
+    last_stable = max(s for s, rad in up if rad < 1.0)
+    first_unstable = min(s for s, rad in up if rad > 1.0)
+    assert last_stable <= lo < hi <= first_unstable and hi - lo <= 0.01
+    # downhill: no limit located (an unfinished continuation)
+    assert meta["stability_limits"]["down"]["bracket"] is None
+    # the feasibility boundary: min z_B changes sign across it
+    fb = meta["feasibility_boundaries"][0]
+    z = sorted((float(r["slope_deg"]), float(r["min_ankle_height_m"])) for r in sweep)
+    below = max(v for v in z if v[0] < fb)
+    above = min(v for v in z if v[0] > fb)
+    assert below[1] < 0.0 < above[1]
+
+
+def test_slope_figure_wants_a_slope_sweep(tmp_path):
+    from hopleg_pin.plots import PlotError
+    from hopleg_pin.plots.fig_beyond import fig_slope, limit_bracket
+    with pytest.raises(PlotError, match="ground.slope_deg"):
+        fig_slope(tmp_path, load_sweep(STUDIES / "kv_sweep_case_A"))
+    assert limit_bracket(dict(status="stability lost between 10.750 and 10.758 deg")) == \
+        (10.75, 10.758)
+    assert limit_bracket(dict(limit=[-3.5, -3.49])) == (-3.5, -3.49)
+    assert limit_bracket(dict(status="bound reached")) is None
+
+
+def test_slip_figure_from_docs_studies(tmp_path):
+    from hopleg_pin.plots.fig_beyond import no_slip_mu
+    files = make_figure("slip", tmp_path, source=STUDIES, svg=False)
+    rows, meta = _check_files(files, {"case", "kind", "mu", "status", "hops",
+                                      "mean_velocity_m_per_s", "slip_time_s", "events"})
+    stored = json.loads((STUDIES / "slip_cases.json").read_text())
+    assert set(meta["cases"]) == {"A", "B", "C"}
+    for c, m in meta["cases"].items():
+        nd = stored[c]["needed"]
+        assert m["no_slip_mu"] == pytest.approx(max(nd["impulse_ratio"],
+                                                    nd["stance_force_ratio_max"]))
+        assert no_slip_mu(nd) == m["no_slip_mu"]
+        runs = [r for r in rows if r["case"] == c and r["kind"] == "run"]
+        assert len(runs) == len(stored[c]["below"])
+        for r in runs:
+            if r["status"] != "completed":
+                continue
+            # every completed run slides in each stance (the cone is left before lift-off,
+            # F_t stays finite as F_n -> 0); below the no-slip mu for longer than above it
+            assert float(r["slip_time_s"]) > 0.0
+        above = [float(r["slip_time_s"]) for r in runs if r["status"] == "completed"
+                 and float(r["mu"]) >= m["no_slip_mu"]]
+        below = [float(r["slip_time_s"]) for r in runs if r["status"] == "completed"
+                 and float(r["mu"]) < 0.5 * m["no_slip_mu"]]
+        if above and below:
+            assert max(above) < min(below)
+
+
+def test_heel_figure_from_docs_studies(tmp_path):
+    files = make_figure("heel", tmp_path, source=STUDIES, svg=False)
+    rows, meta = _check_files(files, {"case", "model", "stable", "spectral_radius",
+                                      "cmske_ratio", "flight_fraction",
+                                      "mean_velocity_m_per_s", "min_ankle_height_m"})
+    assert sorted((r["case"], r["model"]) for r in rows) == sorted(
+        (c, m) for c in "ABC" for m in ("toe only", "toe + heel"))
+    for r in rows:
+        assert int(r["stable"]) == (float(r["spectral_radius"]) < 1.0)
+        if r["model"] == "toe + heel":
+            # the heel holds the ankle on the ground: min z_B >= 0 by construction
+            assert float(r["min_ankle_height_m"]) > -1e-9
+            assert int(r["heel_impacts_per_hop"]) >= 1
+        else:
+            assert float(r["min_ankle_height_m"]) < 0.0 and int(r["heel_impacts_per_hop"]) == 0
+    # the heel takes case A's stability (reported, not hidden)
+    a = meta["cases"]["A"]
+    assert a["toe_only"]["stable"] and not a["toe_heel"]["stable"]
+    assert a["toe_heel"]["spectral_radius"] > 1.5

@@ -13,19 +13,24 @@ __all__ = ["add_parser", "run"]
 #: the studies committed with the repository (absent from a non-editable install)
 SHIPPED_STUDIES = Path(__file__).resolve().parents[2] / "docs" / "studies"
 
-NAMES = ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "trajectory", "all")
+NAMES = ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "slope", "slip", "heel",
+         "trajectory", "all")
 
 
 def add_parser(sub) -> None:
     sp = sub.add_parser(
-        "plot", help="the paper's figures (fig4 ... fig10, all) or a simulation over time "
-                     "(trajectory): PNG, SVG, the CSV drawn from, a JSON of the parameters",
+        "plot", help="the paper's figures (fig4 ... fig10), issue 12's (slope, slip, heel), "
+                     "all of them (all) or a simulation over time (trajectory): PNG, SVG, the "
+                     "CSV drawn from, a JSON of the parameters",
         description="Figs. 4-6 solve the orbits of A, B, C from the cached touchdown states "
                     "(seconds). Figs. 7-10 are drawn from stored studies: --from DIR (e.g. "
                     "the --out directories of hopleg sweep / map), by default the studies "
                     "shipped in the repository's docs/studies; with --compute they are "
                     "computed anew into resumable stores under --store (the map of Figs. 8 "
-                    "and 10 is the long one; a rerun resumes). Needs the plot extra: "
+                    "and 10 is the long one; a rerun resumes). slope, slip and heel (beyond "
+                    "the paper: docs/beyond.md) are drawn from slope_sweep_case_A (+ the "
+                    "slope_limit_* continuations when present), slip_cases and the orbit "
+                    "records (heel_)orbit_case_{A,B,C}.json. Needs the plot extra: "
                     "pip install -e '.[plot]'.")
     sp.add_argument("name", choices=NAMES, metavar="NAME",
                     help=f"one of {', '.join(NAMES)}")

@@ -11,7 +11,13 @@ fig7       v against K_v at E0 = 1000 J, stability limits               kv_sweep
 fig8       (E0, K_v) stability region, v = 0, feasibility, U_s, A B C   map_E0_Kv
 fig9       apex, T_c/T, t_per, t_F/t_per, theta_r range against E0      e0_sweep_case_A/B
 fig10      v and T_c/T against x_A - x_G for five E0 levels             map_E0_Kv
+slope      A on inclined ground: v, T_c/T, t_F/t_per, radius, limits    slope_sweep_case_A
+                                                                        (+ slope_limit_*)
+slip       smallest no-slip mu per case, the motion at lower mu         slip_cases
+heel       T_c/T, t_F/t_per, v, min z_B of A, B, C with / without heel  (heel_)orbit_case_*
 =========  ===========================================================  ==================
+
+The last three are issue 12's (beyond the paper, docs/beyond.md).
 
 A study is read from ``source`` (a directory holding it: ``docs/studies`` or the stores of
 ``hopleg sweep/map --out``) or, without a source, computed into ``store/NAME`` by the same
@@ -34,16 +40,23 @@ from .common import INSTALL_HINT, FigureFiles, MissingExtra, PlotError, require_
 __all__ = ["FIGURES", "make_figure", "make_all", "FigureFiles", "MissingExtra", "PlotError",
            "INSTALL_HINT", "STUDY_OF", "require_matplotlib"]
 
-FIGURES = ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10")
+FIGURES = ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "slope", "slip", "heel")
 
 #: the stored study each figure is drawn from (figs. 4-6: an orbit)
 STUDY_OF = {"fig7": ("kv_sweep_case_A",), "fig8": ("map_E0_Kv",),
-            "fig9": ("e0_sweep_case_A", "e0_sweep_case_B"), "fig10": ("map_E0_Kv",)}
+            "fig9": ("e0_sweep_case_A", "e0_sweep_case_B"), "fig10": ("map_E0_Kv",),
+            "slope": ("slope_sweep_case_A",), "slip": ("slip_cases",),
+            "heel": tuple(f"{k}orbit_case_{c}" for c in "ABC" for k in ("", "heel_"))}
+
+#: drawn when the source holds them (not computed by hopleg plot: scripts/slope_limits.py)
+OPTIONAL_OF = {"slope": ("slope_limit_up_case_A", "slope_limit_down_case_A")}
 
 
 #: what computing each default study costs (2 cores, measured for docs/studies)
 _COST = {"kv_sweep_case_A": "about 9 min", "e0_sweep_case_A": "a few minutes",
-         "e0_sweep_case_B": "a few minutes", "map_E0_Kv": "about 1.5 h of CPU"}
+         "e0_sweep_case_B": "a few minutes", "map_E0_Kv": "about 1.5 h of CPU",
+         "slope_sweep_case_A": "a few minutes", "slip_cases": "about 10 min",
+         **{f"{k}orbit_case_{c}": "seconds" for c in "ABC" for k in ("", "heel_")}}
 
 
 def _check_sources(names, source) -> None:
@@ -56,7 +69,8 @@ def _check_sources(names, source) -> None:
             if find_study(Path(source), study) is None:
                 raise PlotError(f"--from {source}: no study {study!r} there (needed by "
                                 f"{fig}); allowed: a directory holding {study}.csv (+ .json) "
-                                f"or {study}/ (a hopleg sweep/map --out store)")
+                                f"or {study}/ (a hopleg sweep/map --out store) or, for the "
+                                f"JSON records, {study}.json")
 
 
 class _Context:
@@ -87,6 +101,16 @@ class _Context:
             self.say(f"plot: orbit from {f}")
             self._orbits["file"] = orbit_period_from_file(f)
         return self._orbits["file"]
+
+    def optional(self, name: str):
+        """(data, where) of a study drawn only when the source holds it, else None."""
+        from .studies import find_study, load_record
+        if self.source is None or find_study(self.source, name) is None:
+            return None
+        if name not in self._studies:
+            self._studies[name] = (load_record(find_study(self.source, name)),
+                                   str(find_study(self.source, name)))
+        return self._studies[name]
 
     def study(self, name: str):
         if name not in self._studies:
@@ -128,6 +152,27 @@ def _draw(name: str, out: Path, ctx: _Context, svg: bool, levels) -> FigureFiles
     if name == "fig10":
         m, where = ctx.study("map_E0_Kv")
         return fig_sweeps.fig10(out, m, source=where, svg=svg, levels=levels)
+    if name in ("slope", "slip", "heel"):
+        from . import fig_beyond
+        if name == "slope":
+            s, where = ctx.study("slope_sweep_case_A")
+            beyond, wheres = {}, [where]
+            for d in ("up", "down"):
+                got = ctx.optional(f"slope_limit_{d}_case_A")
+                if got is not None:
+                    beyond[d], w = got
+                    wheres.append(w)
+            return fig_beyond.fig_slope(out, s, beyond, source="; ".join(wheres), svg=svg)
+        if name == "slip":
+            d, where = ctx.study("slip_cases")
+            return fig_beyond.fig_slip(out, d, source=where, svg=svg)
+        pairs, wheres = {}, []
+        for c in "ABC":
+            (toe, w1), (heel, w2) = ctx.study(f"orbit_case_{c}"), ctx.study(
+                f"heel_orbit_case_{c}")
+            pairs[c] = (toe, heel)
+            wheres += [w1, w2]
+        return fig_beyond.fig_heel(out, pairs, source="; ".join(wheres), svg=svg)
     raise PlotError(f"figure: {name!r} is not a figure; allowed: {', '.join(FIGURES)}, all")
 
 
@@ -135,7 +180,7 @@ def make_figure(name: str, out: Path, *, source: Path | None = None,
                 store: Path | None = None, svg: bool = True, levels=None,
                 progress: Callable[[str], None] | None = None,
                 _ctx: _Context | None = None) -> FigureFiles:
-    """Draw figure ``name`` (fig4 ... fig10) into ``out``. ``source``: a directory holding
+    """Draw figure ``name`` (fig4 ... fig10, slope, slip, heel) into ``out``. ``source``: a directory holding
     the stored study; without it the study is computed into ``store`` (default
     ``out/studies``)."""
     if name not in FIGURES:
@@ -150,7 +195,8 @@ def make_figure(name: str, out: Path, *, source: Path | None = None,
 def make_all(out: Path, *, source: Path | None = None, store: Path | None = None,
              svg: bool = True, levels=None,
              progress: Callable[[str], None] | None = None) -> list[FigureFiles]:
-    """All seven figures, sharing the orbits and studies they have in common."""
+    """All the figures (the paper's seven and issue 12's three), sharing the orbits and
+    studies they have in common."""
     require_matplotlib()
     _check_sources(FIGURES, source)
     out = Path(out)

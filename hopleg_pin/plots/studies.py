@@ -9,6 +9,10 @@ Two stored layouts are read:
 - a map store directory ``DIR/map.json`` + ``DIR/col_NNN/points.csv``, or the flat copy
   ``NAME.csv`` (one row per orbit with both parameters) + ``NAME.json`` (the summary).
 
+A JSON record ``NAME.json`` holds a study of issue 12 that is no sweep (an orbit of
+``hopleg orbit --json``, the slip study, a slope-limit continuation; an unfinished
+continuation as ``NAME.partial.jsonl``).
+
 Stability limits come from the sweep summary's ``bifurcations`` (value, type, multipliers:
 the located ones) when present, else from ``stability_boundaries`` (the spectral radius
 interpolated linearly to 1 between neighbouring points).
@@ -28,7 +32,7 @@ import numpy as np
 from .common import PlotError
 
 __all__ = ["Limit", "SweepData", "MapData", "STUDIES", "load_sweep", "load_map",
-           "find_study", "compute_study", "get_study"]
+           "load_record", "find_study", "compute_study", "get_study"]
 
 #: the default studies: the paper's Figs. 7-10 (the commands docs/paper-comparison.md names)
 STUDIES = {
@@ -39,6 +43,16 @@ STUDIES = {
                             grid=(400.0, 2000.0, 50.0)),
     "map_E0_Kv": dict(kind="map", case="B", x=("control.E0", (500.0, 1500.0, 100.0)),
                       y=("control.Kv", (-2.0, 2.0, 0.1))),
+    # issue 12 (docs/beyond.md): the slope sweep of A, the slip study, the heel orbits
+    "slope_sweep_case_A": dict(kind="sweep", case="A", path="ground.slope_deg",
+                               grid=(-10.0, 10.0, 1.0)),
+    "slope_limit_up_case_A": dict(kind="json", computed_by="scripts/slope_limits.py"),
+    "slope_limit_down_case_A": dict(kind="json", computed_by="scripts/slope_limits.py"),
+    "slip_cases": dict(kind="json", computed_by="slip"),
+    **{f"orbit_case_{c}": dict(kind="json", case=c, heel=False, computed_by="orbit")
+       for c in "ABC"},
+    **{f"heel_orbit_case_{c}": dict(kind="json", case=c, heel=True, computed_by="orbit")
+       for c in "ABC"},
 }
 
 
@@ -215,6 +229,11 @@ def find_study(directory: Path, name: str) -> Path | None:
     ``directory`` itself when it is a store of the right kind; None if nowhere."""
     d = Path(directory)
     kind = STUDIES.get(name, {}).get("kind", "sweep")
+    if kind == "json":
+        for f in (d / f"{name}.json", d / f"{name}.partial.jsonl"):
+            if f.is_file():
+                return f
+        return None
     if (d / f"{name}.csv").is_file():
         return d / name
     sub = d / name
@@ -246,6 +265,23 @@ def load_sweep(location: Path) -> SweepData:
                         f"or NAME.csv (+ NAME.json) as in docs/studies")
     summary = _read_json(js) if js.is_file() else {}
     return _sweep_from_rows(_read_rows(csv_path), "value", summary, str(csv_path))
+
+
+def load_record(location: Path) -> dict:
+    """A JSON study record (``NAME.json``: an orbit of ``hopleg orbit --json``, the slip
+    study, a slope-limit continuation) or the points of an unfinished continuation
+    (``NAME.partial.jsonl``, one JSON object a line: ``{"partial": True, "path": [...]}``)."""
+    loc = Path(location)
+    if loc.name.endswith(".partial.jsonl"):
+        try:
+            lines = [ln for ln in loc.read_text().splitlines() if ln.strip()]
+            return dict(partial=True, path=[json.loads(ln) for ln in lines],
+                        status=f"continuation unfinished ({len(lines)} points)")
+        except OSError as e:
+            raise PlotError(f"{loc}: cannot read ({e.strerror})") from None
+        except (UnicodeDecodeError, json.JSONDecodeError) as e:
+            raise PlotError(f"{loc}: not a JSON-lines record ({e})") from None
+    return _read_json(loc)
 
 
 def load_map(location: Path) -> MapData:
@@ -299,6 +335,41 @@ def _start(params, case: str, progress=None):
     return st.orbit.touchdown_state
 
 
+def _compute_record(name: str, store: Path, params, say) -> dict:
+    """A JSON study computed into ``store/NAME.json`` (read back if already there)."""
+    from ..params import load_params, params_to_dict, replace_path
+    spec = STUDIES[name]
+    f = Path(store) / f"{name}.json"
+    if f.is_file():
+        return _read_json(f)
+    how = spec.get("computed_by")
+    if how == "orbit":
+        from ..studies.orbit import orbit_indicators
+        from ..studies.start import start_orbit
+        p = (params or load_params()).case(spec["case"])
+        if spec["heel"]:
+            p = replace_path(p, "contact.heel", True)
+        say(f"{name}: the orbit of case {spec['case']}")
+        st = start_orbit(p, spec["case"], progress=say)
+        if not st.converged:
+            raise PlotError(f"{name}: no orbit ({st.message})")
+        r = st.orbit
+        rec = dict(status=r.status.value, converged=True, stable=r.stable,
+                   spectral_radius=r.spectral_radius, parameters=params_to_dict(p),
+                   **orbit_indicators(r.hop))
+    elif how == "slip":
+        from ..studies.slip import slip_study
+        rec = slip_study(progress=lambda m: say(f"{name}: {m}"))
+    else:
+        raise PlotError(f"{name}: not computed by hopleg plot (written by {how}); allowed: "
+                        f"--from a directory holding {name}.json")
+    Path(store).mkdir(parents=True, exist_ok=True)
+    tmp = f.with_name(f.name + ".part")
+    tmp.write_text(json.dumps(rec, indent=1, default=lambda v: None))
+    tmp.replace(f)
+    return rec
+
+
 def compute_study(name: str, store: Path, *, params=None,
                   progress: Callable[[str], None] | None = None):
     """Compute the default study ``name`` into ``store/name`` (resumable) and read it."""
@@ -306,6 +377,8 @@ def compute_study(name: str, store: Path, *, params=None,
     from ..studies.stability_map import stability_map
     from ..studies.sweep import PointStore, sweep
     spec = STUDIES[name]
+    if spec["kind"] == "json":
+        return _compute_record(name, store, params, progress or (lambda m: None))
     p = (params or load_params()).case(spec["case"])
     d = Path(store) / name
     say = progress or (lambda m: None)
@@ -328,11 +401,15 @@ def get_study(name: str, source: Path | None, store: Path | None, *, params=None
     kind = STUDIES[name]["kind"]
     if source is not None:
         loc = find_study(Path(source), name)
+        if loc is None and kind == "json":
+            raise PlotError(f"--from {source}: no study {name!r} there; allowed: a directory "
+                            f"holding {name}.json")
         if loc is None:
             raise PlotError(f"--from {source}: no study {name!r} there; allowed: a directory "
                             f"holding {name}.csv (+ .json) or {name}/ (a hopleg "
                             f"{'sweep' if kind == 'sweep' else 'map'} --out store)")
-        data = load_sweep(loc) if kind == "sweep" else load_map(loc)
+        data = load_sweep(loc) if kind == "sweep" else load_map(loc) if kind == "map" \
+            else load_record(loc)
         return data, str(loc)
     if store is None:
         raise PlotError(f"{name}: neither a stored study (--from) nor a store to compute "
