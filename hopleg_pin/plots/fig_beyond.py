@@ -273,6 +273,10 @@ def fig_heel(out: Path, pairs: dict, *, source: str = "", svg: bool = True) -> F
                                                               else -20),
                             textcoords="offset points", ha="center", fontsize=6.5,
                             color="k" if stable else "tab:red")
+            z = 100.0 * float(r["min_ankle_height"])
+            axs[3].annotate(f"{z:+.2f} cm" if abs(z) >= 0.005 else "0 (on the ground)",
+                            xy=(xk, min(z, 0.0)), xytext=(0, -10 if z < -0.005 else 3),
+                            textcoords="offset points", ha="center", fontsize=6.5)
             hi = r.get("heel_impacts") or []
             rows.append([c, model, int(stable), float(r["spectral_radius"]),
                          float(r["cmske_ratio"]), float(r["flight_fraction"]),
@@ -289,6 +293,10 @@ def fig_heel(out: Path, pairs: dict, *, source: str = "", svg: bool = True) -> F
         ax.set_ylabel(ylab)
         ax.set_title(title)
         ax.axhline(0.0, color="0.4", lw=0.7)
+    lo, hi_ = axs[2].get_ylim()
+    axs[2].set_ylim(lo - 0.15 * (hi_ - lo), hi_ + 0.15 * (hi_ - lo))
+    lo, hi_ = axs[3].get_ylim()
+    axs[3].set_ylim(lo - 0.1 * (hi_ - lo), hi_ + 0.1 * (hi_ - lo))
     axs[1].axhline(0.75, color="0.4", lw=0.8, ls="--", label="paper: about 0.75")
     axs[1].set_ylim(0.6, 0.85)
     axs[1].legend(loc="lower right", fontsize=7)
