@@ -7,7 +7,12 @@ mode it leads to and its reset map with the reset Jacobian. The mode is explicit
 The integrator steps scipy's ``DOP853`` itself (not ``solve_ivp``) so that events are under
 its control: a guard that sits at zero right after a reset is *disarmed* until it has left
 zero, so the same guard never fires again at once, and a guard crossing is located on the
-step's dense output with Brent's method.
+step's dense output with Brent's method. In the step where a disarmed guard leaves zero, the
+dense output is sampled to see which way it left (back toward the side it fired from: a
+Filippov sliding mode, status ``sliding``) and whether it came back across within that
+same step (a short excursion, e.g. a toe that slides back and sticks again, located like
+any crossing). A mode without a solution (:class:`ModeInconsistent`, e.g. Painleve's
+paradox of a sliding contact) ends the run with status ``inconsistent``.
 
 Guards that cross at the same instant (e.g. a sgn switch coinciding with lift-off) are all
 handled: the earliest fires (ties: the mode's transition order); the others are listed in
@@ -401,7 +406,11 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
                     # the step's end alone does not show)
                     if dense is None:
                         dense = solver.dense_output()
-                    h_dep, bracket = _departure(g, dense, n, ts[-1], t_new, h_new[i])
+                    try:
+                        h_dep, bracket = _departure(g, dense, n, ts[-1], t_new, h_new[i])
+                    except np.linalg.LinAlgError as e:
+                        return ts, xs, interps, None, _failure(e), \
+                            f"a guard failed in the step to t={t_new:.9g} s: {e}", ()
                     if just_fired is not None and g.name == just_fired[0] and \
                             h_dep * just_fired[1] > 0.0:
                         # left zero on the side the guard fires toward: the new vector field
