@@ -13,23 +13,27 @@ __all__ = ["add_parser", "run"]
 #: the studies committed with the repository (absent from a non-editable install)
 SHIPPED_STUDIES = Path(__file__).resolve().parents[2] / "docs" / "studies"
 
-NAMES = ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "trajectory", "tune_history",
-         "tune_pareto", "all")
+NAMES = ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "slope", "slip", "heel",
+         "trajectory", "tune_history", "tune_pareto", "all")
 #: figures of a hopleg tune run (--from its --out directory or a copy of its result.json)
 TUNE = ("tune_history", "tune_pareto")
 
 
 def add_parser(sub) -> None:
     sp = sub.add_parser(
-        "plot", help="the paper's figures (fig4 ... fig10, all), a simulation over time "
-                     "(trajectory) or a tune run (tune_history, tune_pareto): PNG, SVG, the "
+        "plot", help="the paper's figures (fig4 ... fig10), issue 12's (slope, slip, heel), "
+                     "all of them (all), a simulation over time (trajectory) or a tune run "
+                     "(tune_history, tune_pareto): PNG, SVG, the "
                      "CSV drawn from, a JSON of the parameters",
         description="Figs. 4-6 solve the orbits of A, B, C from the cached touchdown states "
                     "(seconds). Figs. 7-10 are drawn from stored studies: --from DIR (e.g. "
                     "the --out directories of hopleg sweep / map), by default the studies "
                     "shipped in the repository's docs/studies; with --compute they are "
                     "computed anew into resumable stores under --store (the map of Figs. 8 "
-                    "and 10 is the long one; a rerun resumes). tune_history and tune_pareto "
+                    "and 10 is the long one; a rerun resumes). slope, slip and heel (beyond "
+                    "the paper: docs/beyond.md) are drawn from slope_sweep_case_A (+ the "
+                    "slope_limit_* continuations when present), slip_cases and the orbit "
+                    "records (heel_)orbit_case_{A,B,C}.json. tune_history and tune_pareto "
                     "are drawn from a hopleg tune run: --from its --out directory or a copy "
                     "of its result.json (docs/tuning/*.json). Needs the plot extra: "
                     "pip install -e '.[plot]'.")
