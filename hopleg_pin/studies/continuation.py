@@ -261,20 +261,46 @@ def continue_from_nearest(target: Params, progress: Callable[[str], None] | None
     """The orbit at ``target`` by continuation from the nearest cached orbit along the
     straight line in parameter space (s from 0 to 1, ``max_steps`` points at most); when
     that walk does not arrive (the branch folds back, or it crawls), from the next nearest,
-    up to ``tries`` cached orbits. None when no cached orbit can be interpolated to it;
-    else the first walk that arrived, or the last that did not."""
+    up to ``tries`` cached orbits; then from the same ones in two stages (the parameters
+    other than the control gains first, at the cached gains, then the gains). None when no
+    cached orbit can be interpolated to it; else the first walk that arrived, or the last
+    that did not."""
     say = progress or (lambda m: None)
     out = None
-    for name, start, x0 in cached_by_distance(target)[:tries]:
-        num, _ = _differences(start, target)
-        say(f"continuing cached orbit {name!r} to the target along s in [0, 1] "
-            f"({len(num)} parameters: {', '.join(num[:6])}{', ...' if len(num) > 6 else ''})")
-        branch, _ = _walk(lambda s, a=start: interpolate_params(a, target, s),
-                          unknowns_of(x0), 0.0, 1.0, ds=ds, ds_max=ds_max,
-                          max_steps=max_steps, progress=say, on_point=None,
-                          label=f"from {name}")
+    found = cached_by_distance(target)[:tries]
+    for name, start, x0 in found:
+        branch = _line(start, target, unknowns_of(x0), name, ds, ds_max, max_steps, say)
         if branch.status is ArclengthStatus.COMPLETED:
             return ContinuedOrbit(branch, find_orbit(target, branch.end.u), target)
-        say(f"from {name}: {branch.status.value} ({branch.message})")
         out = ContinuedOrbit(branch, None, target)
+    # in two stages: first everything but the control gains (the body, a new table) at the
+    # cached case's gains, then the gains; each line is shorter and often stays on its branch
+    for name, start, x0 in found:
+        mid = dataclasses.replace(target, control=start.control)
+        if mid == target or _differences(start, mid)[0] == []:
+            continue
+        first = _line(start, mid, unknowns_of(x0), f"{name} (body first)", ds, ds_max,
+                      max_steps, say)
+        if first.status is not ArclengthStatus.COMPLETED:
+            continue
+        second = _line(mid, target, first.end.u, f"{name} (then the gains)", ds, ds_max,
+                       max_steps, say)
+        if second.status is ArclengthStatus.COMPLETED:
+            return ContinuedOrbit(second, find_orbit(target, second.end.u), target)
+        out = ContinuedOrbit(second, None, target)
     return out
+
+
+def _line(start: Params, target: Params, u0, name: str, ds, ds_max, max_steps,
+          say) -> ArclengthResult:
+    """The walk from the converged ``u0`` at ``start`` to ``target`` along the straight line
+    in parameter space."""
+    num, _ = _differences(start, target)
+    say(f"continuing cached orbit {name!r} to the target along s in [0, 1] "
+        f"({len(num)} parameters: {', '.join(num[:6])}{', ...' if len(num) > 6 else ''})")
+    branch, _ = _walk(lambda s, a=start: interpolate_params(a, target, s), u0, 0.0, 1.0,
+                      ds=ds, ds_max=ds_max, max_steps=max_steps, progress=say,
+                      on_point=None, label=f"from {name}")
+    if branch.status is not ArclengthStatus.COMPLETED:
+        say(f"from {name}: {branch.status.value} ({branch.message})")
+    return branch
