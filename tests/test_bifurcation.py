@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from hopleg_pin.analysis import (ArclengthStatus, BifurcationType, BranchPoint, BranchSolver,
-                                 CorrectorStatus, PointInfo, PointKind, locate_bifurcations,
-                                 pseudo_arclength)
+                                 CorrectorStatus, PointInfo, PointKind, SimulationFailed,
+                                 locate_bifurcations, pseudo_arclength)
 
 
 def _walk_map(g, Dg, u0, p0, **kw):
@@ -156,3 +156,34 @@ def test_tangent_by_fit_saves_the_dF_dp_calls_and_still_passes_the_folds():
     assert all(abs(q.u[0] ** 3 - 3 * q.u[0] - q.p) < 1e-9 for q in fit.points)
     n_fp = lambda r: sum(q.fp_evaluations for q in r.points)  # noqa: E731
     assert n_fp(fit) < 0.6 * n_fp(exact), (n_fp(fit), n_fp(exact))
+
+
+@pytest.mark.parametrize("beyond", ["other_events", "no_orbit"])
+def test_event_change_is_located_to_1e6_on_a_curved_branch(beyond):
+    """Fixed points of x -> (x + sin p) / 2 (x = sin p, multiplier 1/2); the event signature
+    changes where x crosses 0.6, i.e. at p* = asin(0.6). Beyond it the orbit either has
+    other events (located to 1e-6 in p), or F fails wherever an iterate passes x = 0.6:
+    then the last orbit solved, just before p* (the corrector's first iterate overshoots
+    the solution by ~1e-5 there, so a solve that would land just below x = 0.6 fails).
+    Either within a few tens of solves (a bisection on the chord, not 80 of them)."""
+    p_star = math.asin(0.6)
+
+    def F(u, p):
+        if beyond == "no_orbit" and u[0] > 0.6 + 1e-3 * (p - p_star):
+            raise SimulationFailed("no orbit")
+        return (np.array([0.5 * (u[0] + math.sin(p)) - u[0]]), np.array([[-0.5]]))
+
+    def hook(u, p):
+        return PointInfo((0.5 + 0j,), ("a",) if u[0] < 0.6 else ("b",))
+
+    a = BranchPoint(0.3, np.array([math.sin(0.3)]), 0.5, ("a",), 1.0, (0.5 + 0j,))
+    b = BranchPoint(0.9, np.array([math.sin(0.9)]), 0.5, ("b",), 1.0, (0.5 + 0j,))
+    solver = BranchSolver(F, hook=hook)
+    (bif,) = locate_bifurcations([a, b], solver)
+    assert bif.type is BifurcationType.EVENT_CHANGE and bif.located
+    if beyond == "other_events":
+        assert abs(bif.value - p_star) < 1e-6, bif.value - p_star
+    else:
+        assert 0.0 <= p_star - bif.value < 1e-5, bif.value - p_star
+        assert math.sin(bif.value) < 0.6
+    assert bif.evaluations < 120

@@ -252,25 +252,35 @@ def _event_change(solver, a, b, tol_p) -> Bifurcation:
     lo, hi = 0.0, chord.L
     p_lo, p_hi = a.p, b.p
     info_lo, info_hi, u_lo = None, None, a.u
-    ok = True
+    hi_on_branch = True
+    # Located when the two ends' orbits are within tol_p in p. Where the far end is a failed
+    # solve there is no orbit to compare with: the bracket is then measured on the chord (p
+    # moves by |c_p| p_scale per unit sigma there), ten times finer, because the corrected
+    # points' p move faster than the chord's where the branch bends away from it.
+    rate = abs(float(chord.c[-1])) * solver.p_scale
+    ok = False
     for _ in range(80):
-        if abs(p_hi - p_lo) <= tol_p:
+        if (info_lo is not None and info_hi is not None and hi_on_branch
+                and abs(p_hi - p_lo) <= tol_p) or (hi - lo) * rate <= 0.1 * tol_p:
+            ok = True
+            break
+        if hi - lo <= 1e-12 * chord.L:
             break
         mid = 0.5 * (lo + hi)
         try:
             corr, info = chord.solve(mid)
         except _NoPoint:
             # no smooth orbit there: the change lies at or before it
-            hi, p_hi = mid, solver.up_of(chord.ya + mid * chord.c)[1]
+            hi, p_hi, hi_on_branch = mid, solver.up_of(chord.ya + mid * chord.c)[1], False
             continue
         if tuple(info.signature) == tuple(a.signature):
             lo, p_lo, info_lo, u_lo = mid, chord.p_of(corr), info, solver.up_of(corr.y)[0]
         else:
-            hi, p_hi, info_hi = mid, chord.p_of(corr), info
-    else:
-        ok = False
+            hi, p_hi, info_hi, hi_on_branch = mid, chord.p_of(corr), info, True
     mult = tuple(info_lo.multipliers) if info_lo is not None else ()
     after = info_hi.signature if info_hi is not None else b.signature
-    return Bifurcation(BifurcationType.EVENT_CHANGE, 0.5 * (p_lo + p_hi), mult, (a.p, b.p),
+    # where no orbit could be solved beyond, the last orbit with a's events marks the change
+    value = 0.5 * (p_lo + p_hi) if hi_on_branch else p_lo
+    return Bifurcation(BifurcationType.EVENT_CHANGE, value, mult, (a.p, b.p),
                        ok, u=u_lo, evaluations=chord.evaluations,
                        detail=f"{' '.join(a.signature)} -> {' '.join(after)}")
