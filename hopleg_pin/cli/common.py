@@ -28,6 +28,22 @@ def add_common(sp: argparse.ArgumentParser, case: bool = True, json: bool = True
         sp.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
 
+def add_guess(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("--guess", metavar="FILE",
+                    help="start Newton from this touchdown state: an orbit.json, a "
+                         "points.csv[:ROW] of a sweep or map (default: its last row), or a "
+                         "file of 12 numbers; the start policy follows if it fails")
+
+
+def guess_from_args(args):
+    """The ``--guess`` state (read and checked before any work), or None."""
+    spec = getattr(args, "guess", None)
+    if not spec:
+        return None
+    from ..studies.guess import load_guess
+    return load_guess(spec)
+
+
 def set_overrides(items) -> dict:
     """The ``--set PATH=VALUE`` options as a mapping ``{path: value}`` (values as TOML reads
     them); the same path given twice is an error naming both values."""

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import json
 
-from .common import add_common, interrupted, jsonable, out_dir, params_from_args
+from .common import (add_common, add_guess, guess_from_args, interrupted, jsonable, out_dir,
+                     params_from_args)
 from .sweep import check_range, start_state
 from .workers import ProgressBar, add_worker_options, runner_from_args
 
@@ -15,6 +16,7 @@ def add_parser(sub) -> None:
     sp = sub.add_parser("map", help="stability map in two parameters (the paper's Fig. 8): "
                                     "a sweep in y from every orbit of a sweep in x")
     add_common(sp)
+    add_guess(sp)
     for axis, default in (("x", "control.E0"), ("y", "control.Kv")):
         sp.add_argument(f"--{axis}", default=default, metavar="PATH",
                         help=f"{axis} parameter, dotted path (default {default})")
@@ -33,12 +35,13 @@ def run(args) -> int:
     p = params_from_args(args)
     check_range(p, "--x", args.x, *args.x_range, names=("--x-range LO", "HI", "STEP"))
     check_range(p, "--y", args.y, *args.y_range, names=("--y-range LO", "HI", "STEP"))
+    start_guess = guess_from_args(args)
     runner = runner_from_args(args)     # a scheduler is reached before anything is written
     out = None
     try:
         with runner:
             out = out_dir(args.out)
-            guess = start_state(p, args.case)
+            guess = start_state(p, args.case, start_guess)
             with ProgressBar("map") as bar:
                 m = stability_map(p, args.x, tuple(args.x_range), args.y,
                                   tuple(args.y_range), guess, out=out, runner=runner,

@@ -6,8 +6,8 @@ import json
 import math
 from pathlib import Path
 
-from .common import (CliError, add_common, jsonable, out_dir, params_from_args, say,
-                     write_atomic)
+from .common import (CliError, add_common, add_guess, guess_from_args, jsonable, out_dir,
+                     params_from_args, say, write_atomic)
 
 __all__ = ["add_parser", "run", "orbit_summary"]
 
@@ -19,6 +19,7 @@ def add_parser(sub) -> None:
     sp.add_argument("--check-fd", action="store_true",
                     help="also compute the section map Jacobian by finite differences and "
                          "compare the multipliers")
+    add_guess(sp)
     sp.add_argument("--from-scratch", action="store_true",
                     help="ignore the cached guess: simulate to the orbit, else homotopy")
     sp.add_argument("--checkpoint", metavar="FILE",
@@ -67,7 +68,9 @@ def run(args) -> int:
             raise CliError(f"--checkpoint: {args.checkpoint!r} is a directory; allowed: a "
                            f"file path such as {str(Path(args.checkpoint) / 'homotopy.json')!r}")
     sens_paths = _sensitivity_paths(p, args.sensitivity)
+    guess = guess_from_args(args)
     start = start_orbit(p, args.case, from_scratch=args.from_scratch, check_fd=args.check_fd,
+                        guess=guess,
                         checkpoint=Path(args.checkpoint) if args.checkpoint else None,
                         progress=say)
     if not start.converged:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import json
 import math
 
-from .common import (CliError, add_common, interrupted, jsonable, out_dir, params_from_args,
-                     say)
+from .common import (CliError, add_common, add_guess, guess_from_args, interrupted, jsonable,
+                     out_dir, params_from_args, say)
 from .workers import ProgressBar, add_worker_options, runner_from_args, simulation_progress
 
 __all__ = ["add_parser", "run", "check_range", "start_state"]
@@ -16,6 +16,7 @@ def add_parser(sub) -> None:
     sp = sub.add_parser("sweep", help="continue the orbit over a parameter range: stability, "
                                       "velocity and indicators at each point")
     add_common(sp)
+    add_guess(sp)
     sp.add_argument("--param", required=True, metavar="PATH",
                     help="dotted parameter path, e.g. control.Kv or control.E0 (SI units; "
                          "angles as *_deg in degrees, e.g. springs.alpha12_deg)")
@@ -52,11 +53,12 @@ def check_range(p, opt: str, path: str, lo: float, hi: float, step: float,
     replace_path(p, path, hi)
 
 
-def start_state(p, case):
-    """The touchdown state of the orbit at ``p`` (the one start policy of the commands)."""
+def start_state(p, case, guess=None):
+    """The touchdown state of the orbit at ``p`` (the one start policy of the commands,
+    from ``guess`` first if given)."""
     from ..studies.start import start_orbit
     with simulation_progress():          # a bar of hops if the start is simulated
-        st = start_orbit(p, case, analyse=False, progress=say)
+        st = start_orbit(p, case, analyse=False, guess=guess, progress=say)
     if not st.converged:
         raise CliError(f"no orbit at the start parameters ({st.message})")
     return st.orbit.touchdown_state
@@ -68,12 +70,13 @@ def run(args) -> int:
 
     p = params_from_args(args)
     check_range(p, "--param", args.param, args.lo, args.hi, args.step)
+    start_guess = guess_from_args(args)
     runner = runner_from_args(args, max_workers=2)   # the two directions: two tasks
     out = None
     try:
         with runner:
             out = out_dir(args.out)
-            guess = start_state(p, args.case)
+            guess = start_state(p, args.case, start_guess)
             with ProgressBar("sweep") as bar:
                 res = parallel_sweep(p, args.param, args.lo, args.hi, args.step, guess,
                                      runner=runner, out=out, counts=bar)

@@ -1,7 +1,7 @@
 """Where an orbit search starts: the one start policy of ``hopleg orbit``, ``sweep``, ``map``
 and ``view --orbit``.
 
-Order: Newton from the cached touchdown state converged at exactly these parameters, else
+Order: Newton from the user's guess (``--guess``) if given, then from the cached touchdown state converged at exactly these parameters, else
 from the cached state of the named (or nearest) case; when that fails or there is no cache
 entry (or the user asked to ignore it), :func:`~hopleg_pin.studies.homotopy.first_orbit`:
 the nearest cached orbit continued along the straight line in parameter space to ``p``
@@ -55,13 +55,21 @@ def nearest_case(p: Params) -> str | None:
 
 def start_orbit(p: Params, case: str | None = None, *, from_scratch: bool = False,
                 check_fd: bool = False, analyse: bool = True, checkpoint: Path | None = None,
-                search: bool = True,
+                search: bool = True, guess=None,
                 progress: Callable[[str], None] | None = None) -> StartResult:
     """The orbit at ``p`` found by the start policy above (``case``: the cache entry to try
     when none matches ``p`` exactly; default the nearest case in K_v). ``search=False``
     stops after the cache (no ``first_orbit``): a quick start, FAILED when the cache
-    does not lead to an orbit."""
+    does not lead to an orbit. ``guess``: a touchdown state (the user's ``--guess``) tried
+    by Newton before anything else."""
     say = progress or (lambda msg: None)
+    if guess is not None:
+        say("orbit: Newton from the given guess")
+        res = find_orbit(p, guess, check_fd=check_fd, analyse=analyse)
+        if res.converged:
+            return StartResult(StartStatus.CONVERGED, res, "guess")
+        say(f"orbit: Newton from the given guess: {res.status.value}; trying the start "
+            f"policy")
     if from_scratch:
         say("orbit: ignoring the cached guess (--from-scratch)")
     else:
