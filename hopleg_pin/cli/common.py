@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ..jsonable import jsonable
 from ..errors import CliError
+from ..files import write_atomic
 from ..params import Params, load_params, parse_value, replace_paths
 
 __all__ = ["add_common", "params_from_args", "set_overrides", "write_atomic", "jsonable",
@@ -80,26 +81,20 @@ def out_file(value, option: str, example: str = "out.txt") -> Path:
     if not parent.is_dir():
         raise CliError(f"{option}: the directory {str(parent)!r} of {str(path)!r} does not "
                        f"exist; allowed: a file in an existing directory")
-    probe = parent / f".{path.name}.hopleg-write-test"
+    _probe(parent, f".{path.name}.hopleg-write-test", option, "a file in a writable directory")
+    return path
+
+
+def _probe(directory: Path, name: str, option: str, allowed: str) -> None:
+    """Write and remove an empty file in ``directory``: a directory that cannot take the
+    output fails here, in one line naming the option, before any work."""
+    probe = directory / name
     try:
         probe.write_text("")
         probe.unlink()
     except OSError as e:
-        raise CliError(f"{option}: cannot write into {str(parent)!r} ({e.strerror}); "
-                       f"allowed: a file in a writable directory") from None
-    return path
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` whole or not at all (a ``.part`` file renamed over it)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".part")
-    try:
-        tmp.write_text(text)
-        tmp.replace(path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+        raise CliError(f"{option}: cannot write into {str(directory)!r} ({e.strerror}); "
+                       f"allowed: {allowed}") from None
 
 
 def out_dir(value: str | None, option: str = "--out") -> Path | None:
@@ -113,12 +108,10 @@ def out_dir(value: str | None, option: str = "--out") -> Path | None:
                        f"directory or a new path")
     try:
         d.mkdir(parents=True, exist_ok=True)
-        probe = d / ".hopleg-write-test"
-        probe.write_text("")
-        probe.unlink()
     except OSError as e:
         raise CliError(f"{option}: cannot write into {str(d)!r} ({e.strerror}); allowed: a "
                        f"writable directory") from None
+    _probe(d, ".hopleg-write-test", option, "a writable directory")
     return d
 
 

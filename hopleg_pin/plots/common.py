@@ -16,6 +16,7 @@ import numpy as np
 
 from ..jsonable import jsonable
 from ..errors import InputError
+from ..files import write_atomic
 
 __all__ = ["MissingExtra", "PlotError", "FigureFiles", "new_figure", "write_figure",
            "INSTALL_HINT", "jsonable", "COLORS", "axes_labels", "require_matplotlib"]
@@ -78,16 +79,6 @@ def new_figure(width: float, height: float):
     return fig
 
 
-def _atomic_bytes(path: Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".part")
-    try:
-        tmp.write_bytes(data)
-        tmp.replace(path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
 def _csv_text(columns: Sequence[str], rows: Iterable[Sequence]) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -130,10 +121,10 @@ def write_figure(fig, out: Path, name: str, *, columns: Sequence[str], rows, met
     text = _csv_text(columns, rows)
     meta = dict(figure=name, **meta, csv_columns=list(columns), axes=axes_labels(fig),
                 files=sorted(p.name for p in files.values()))
-    _atomic_bytes(files["csv"], text.encode())
-    _atomic_bytes(files["png"], png)
+    write_atomic(files["csv"], text.encode())
+    write_atomic(files["png"], png)
     if svg_bytes is not None:
-        _atomic_bytes(files["svg"], svg_bytes)
-    _atomic_bytes(files["json"], (json.dumps(jsonable(meta), indent=2) + "\n").encode())
+        write_atomic(files["svg"], svg_bytes)
+    write_atomic(files["json"], (json.dumps(jsonable(meta), indent=2) + "\n").encode())
     return FigureFiles(name, files["png"], files["csv"], files["json"], files.get("svg"),
                        str(meta.get("source", "")))

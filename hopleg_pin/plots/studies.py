@@ -29,6 +29,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..files import write_atomic
 from .common import PlotError
 
 __all__ = ["Limit", "SweepData", "MapData", "STUDIES", "load_sweep", "load_map",
@@ -364,9 +365,7 @@ def _compute_record(name: str, store: Path, params, say) -> dict:
         raise PlotError(f"{name}: not computed by hopleg plot (written by {how}); allowed: "
                         f"--from a directory holding {name}.json")
     Path(store).mkdir(parents=True, exist_ok=True)
-    tmp = f.with_name(f.name + ".part")
-    tmp.write_text(json.dumps(rec, indent=1, default=lambda v: None))
-    tmp.replace(f)
+    write_atomic(f, json.dumps(rec, indent=1, default=lambda v: None))
     return rec
 
 

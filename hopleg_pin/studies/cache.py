@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..params import Params, params_to_dict
+from ..files import write_atomic
 
 __all__ = ["cache_path", "load_cache", "cached_guess", "params_digest", "store"]
 
@@ -65,7 +66,4 @@ def cached_guess(p: Params, case: str | None, path: Path | None = None):
 
 def store(entries: dict, path: Path | None = None) -> Path:
     path = path or cache_path()
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(json.dumps(entries, indent=2) + "\n")
-    tmp.replace(path)
-    return path
+    return write_atomic(path, json.dumps(entries, indent=2) + "\n")

@@ -39,6 +39,7 @@ import numpy as np
 
 from ..analysis import ArclengthStatus, pseudo_arclength
 from ..body.leg import Leg
+from ..files import write_atomic
 from ..hybrid.simulate import default_touchdown_state, simulate
 from ..params import Params, get_path, replace_path
 from .cache import params_digest
@@ -167,10 +168,8 @@ def _save_checkpoint(path: Path | None, target: Params, route: Route, stage: int
     if path is None:
         return
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(json.dumps(dict(params_digest=params_digest(target), route=route.name,
-                                   stage=stage, s=s, u=[float(v) for v in u])))
-    tmp.replace(path)
+    write_atomic(path, json.dumps(dict(params_digest=params_digest(target), route=route.name,
+                                       stage=stage, s=s, u=[float(v) for v in u])))
 
 
 def start_guess(p: Params, hops: int, must_settle: bool = True, *,

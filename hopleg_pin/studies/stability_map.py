@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Callable
 
 from ..params import Params, params_to_dict, replace_path
+from ..files import write_atomic
 from .continuation import get_path
 from .parallel import (Progress, SerialRunner, SweepSpec, _Poller, _Scratch, _sweep_in,
                        grid_size, sweeps_as_tasks)
@@ -112,11 +113,9 @@ def stability_map(params: Params, x_path: str, x_grid: tuple[float, float, float
         columns = tuple(MapColumn(pt.value, c) for pt, c in zip(spine.grid_points, cols))
     res = StabilityMap(x_path, y_path, spine, columns)
     if out is not None:
-        f = Path(out) / "map.json"
-        tmp = f.with_name(f.name + ".part")
-        tmp.write_text(json.dumps(dict(res.summary(), parameters=params_to_dict(params)),
-                                  indent=2, default=float) + "\n")
-        tmp.replace(f)
+        write_atomic(Path(out) / "map.json",
+                     json.dumps(dict(res.summary(), parameters=params_to_dict(params)),
+                                indent=2, default=float) + "\n")
     return res
 
 

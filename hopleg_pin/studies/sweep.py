@@ -38,9 +38,10 @@ from ..analysis import (ArclengthPoint, ArclengthStatus, Bifurcation, Bifurcatio
                         BranchPoint, BranchSolver, PointKind, locate_bifurcations,
                         pseudo_arclength)
 from ..errors import InputError
+from ..files import write_atomic
 from ..params import Params, get_path, params_to_dict, replace_path
 from .cache import params_digest
-from .continuation import OrbitBranch, get_path
+from .continuation import OrbitBranch
 from .orbit import SCALE, orbit_indicators, unknowns_of
 
 __all__ = ["SweepPoint", "SweepResult", "DirectionResult", "SweepStatus", "PointStore",
@@ -286,9 +287,7 @@ class PointStore:
 
 
 def _write_json(path: Path, data) -> None:
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(json.dumps(data, indent=2, default=float) + "\n")
-    tmp.replace(path)
+    write_atomic(path, json.dumps(data, indent=2, default=float) + "\n")
 
 
 def grid_values(v0: float, lo: float, hi: float, step: float) -> list[float]:

@@ -37,6 +37,7 @@ from scipy.optimize import minimize
 
 from ..analysis import SimulationFailed, ShootingStatus, newton_solve
 from ..errors import InputError
+from ..files import write_atomic
 from ..params import Params, replace_path
 from .cache import params_digest
 from .costs import Constraint, Cost, CostBound
@@ -172,9 +173,7 @@ class EvaluationStore:
                                  f"{old.get('params_digest')}); allowed: a new directory or "
                                  f"the same parameters to resume")
         else:
-            tmp = self.meta_file.with_name(self.meta_file.name + ".part")
-            tmp.write_text(json.dumps(self.meta, indent=2) + "\n")
-            tmp.replace(self.meta_file)
+            write_atomic(self.meta_file, json.dumps(self.meta, indent=2) + "\n")
 
     def open(self) -> list[Evaluation]:
         """The evaluations stored (a row cut short by a kill dropped), after
@@ -896,6 +895,4 @@ def _write_merged(store: EvaluationStore | None, evs, objective: Objective) -> N
         return
     text = store.header_text() + "".join(
         store.row_text(replace(e, index=k), objective) for k, e in enumerate(evs))
-    tmp = store.csv.with_name(store.csv.name + ".part")
-    tmp.write_text(text)
-    tmp.replace(store.csv)
+    write_atomic(store.csv, text)

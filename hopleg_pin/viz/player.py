@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError
+from ..files import write_atomic
 from .scene import LegScene, sample_frames
 from .server import MeshcatServer, ViewerError, close_visualizer, connect, wait_for_browser
 
@@ -235,7 +236,5 @@ def export_html(trajectory, path, *, leg=None, config=None, case: str | None = N
                "t0": float(frames.t[0]),
                "colors": {"stance": "#d62728", "flight": "#1f77b4"}}
     page = render_html(window.commands(), title=title or DEFAULT_TITLE, overlay=overlay)
-    tmp = path.with_name(path.name + ".part")
-    tmp.write_text(page, encoding="utf-8")
-    tmp.replace(path)
+    write_atomic(path, page, encoding="utf-8")
     return (path, scene) if return_scene else path
