@@ -22,10 +22,10 @@ returning ``None``) where it cannot be evaluated. ``F_p(u, p, r)`` gives dF/dp (
 forward difference, one more call of ``F``); it is taken once per accepted point for the
 tangent and kept frozen in the next corrector. With ``tangent_by_fit``, where the corrector
 held p (far from a fold) the tangent is instead the derivative of the parabola through the
-last three walk points, which saves that call (the corrector does not use dF/dp there). ``hook(u, p)`` is called once at every
-accepted point right after the evaluation that converged (the problem can read the
-multipliers from what that evaluation left, at no extra cost); its value is kept on the
-point as ``info``. Every point records what it cost: corrector iterations, calls of ``F``
+last three walk points, which saves that call (the corrector does not use dF/dp there).
+``hook(u, p)`` is called once at every accepted point right after the evaluation that
+converged (the problem can read the multipliers from what that evaluation left, at no extra
+cost); its value is kept on the point as ``info``. Every point records what it cost: corrector iterations, calls of ``F``
 and ``F_p`` and the failed tries before it.
 """
 
@@ -390,7 +390,7 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
                                solver.p_scale)
 
     n_u = y.size - 1
-    walked = [y]                    # the last walk points (scaled), for the fitted tangent
+    walked = [y]                    # the last two walk points (scaled), for the fitted tangent
     failed = 0
     i_walk = 0                      # index of the last walk point (the polished ones aside)
     for _ in range(max_steps):
@@ -435,8 +435,8 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
                 pt = make_point(corr, PointKind.EXTRA if landing is None else PointKind.TARGET,
                                 failed, float(sigma), t_step)
                 fp_new = None
-                if tangent_by_fit and natural and len(walked) >= 2:
-                    fp_new = _fp_of_fit(walked[-2:] + [corr.y], corr.J * solver.s(n_u))
+                if tangent_by_fit and natural and len(walked) == 2:
+                    fp_new = _fp_of_fit([*walked, corr.y], corr.J * solver.s(n_u))
                 if fp_new is None:
                     fp_new = solver.F_p(pt.u, pt.p, corr.r)
                 if fp_new is not None:
@@ -478,7 +478,7 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
             f"steps, ds={sigma:.3g})")
         t_prev, sigma_prev = t, float(sigma)
         y, t, fp = corr.y, t_new, fp_new
-        walked = walked[-2:] + [corr.y]
+        walked = [walked[-1], corr.y]
         if p_end is not None and abs(p_new - p_end) <= p_tol:
             return end(ArclengthStatus.COMPLETED, "")
         grow = 2.0 if corr.iterations <= 1 else (1.3 if corr.iterations == 2 else 0.7)

@@ -1,9 +1,9 @@
 """Where an orbit search starts: the one start policy of ``hopleg orbit``, ``sweep``, ``map``
 and ``view --orbit``.
 
-Order: Newton from the user's guess (``--guess``) if given, then from the cached touchdown state converged at exactly these parameters, else
-from the cached state of the named (or nearest) case; when that fails or there is no cache
-entry (or the user asked to ignore it), :func:`~hopleg_pin.studies.homotopy.first_orbit`:
+Order: Newton from the user's guess (``--guess``) if given, then from the cached touchdown
+state converged at exactly these parameters, else from the cached state of the named (or
+nearest) case; when that fails or there is no cache entry (or the user asked to ignore it), :func:`~hopleg_pin.studies.homotopy.first_orbit`:
 the nearest cached orbit continued along the straight line in parameter space to ``p``
 (:func:`~hopleg_pin.studies.continuation.continue_from_nearest`; not with ``from_scratch``),
 else simulate to the attractor, else the P_Pi homotopy.
