@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_jacobians import benchmark_states   # this directory is on sys.path when run
 
 
 def _load_old(tree: Path):
@@ -39,12 +40,7 @@ def _cases(H):
     LHS = import_module(H.__name__ + ".hybrid.leg_system").LegHybridSystem
     leg = H.load_leg()
     s = LHS(leg)
-    rng = np.random.default_rng(0)
-    q = leg.standing_configuration() + 0.1 * rng.normal(size=6)
-    q[1] = 0.2
-    x = np.concatenate([q, rng.normal(size=6)])
-    xt = x.copy()
-    xt[1], xt[7] = 0.0, -2.0
+    x, xt = benchmark_states(leg)       # the states of bench_jacobians.py
     fm, sm = s.mode("flight"), s.mode(("stance", 1, -1))
     return {"flight rhs+jac": lambda: fm.rhs_and_jacobian(x), "flight rhs": lambda: fm.rhs(x),
             "stance rhs+jac": lambda: sm.rhs_and_jacobian(x), "stance rhs": lambda: sm.rhs(x),

@@ -28,6 +28,18 @@ def fd(f, x, h=1e-5):
     return central_differences(f, x, h * np.maximum(np.abs(x), 1.0))
 
 
+def benchmark_states(leg):
+    """(x, xt): a state near standing with random rates (seed 0), and the same state with
+    the tiptoe on the ground falling at 2 m/s (for the impact)."""
+    rng = np.random.default_rng(0)
+    q = leg.standing_configuration() + 0.1 * rng.normal(size=6)
+    q[1] = 0.2
+    x = np.concatenate([q, rng.normal(size=6)])
+    xt = x.copy()
+    xt[1], xt[7] = 0.0, -2.0
+    return x, xt
+
+
 def per_call(fn, number):
     t = time.perf_counter()
     for _ in range(number):
@@ -43,13 +55,7 @@ def main(argv=None):
 
     leg = load_leg()
     s = LegHybridSystem(leg)
-    rng = np.random.default_rng(0)
-    q = leg.standing_configuration() + 0.1 * rng.normal(size=6)
-    q[1] = 0.2
-    x = np.concatenate([q, rng.normal(size=6)])
-    xt = x.copy()
-    xt[1] = 0.0
-    xt[7] = -2.0
+    x, xt = benchmark_states(leg)
     s12, s23 = 1, -1
     W = jm.jacobians_for(s)
 

@@ -22,6 +22,7 @@ import time
 
 import numpy as np
 import pinocchio as pin
+from bench_jacobians import per_call as mean_per_call   # this directory is on sys.path
 
 from hopleg_pin import load_params
 from hopleg_pin.body.coords import state_to_pin
@@ -31,13 +32,8 @@ from hopleg_pin.studies.orbit import OrbitProblem, unknowns_of
 
 
 def per_call(fn, number: int) -> float:
-    out = []
-    for _ in range(7):
-        t = time.perf_counter()
-        for _ in range(number):
-            fn()
-        out.append((time.perf_counter() - t) / number)
-    return statistics.median(out)
+    """Median over 7 repeats of the mean time of ``number`` calls."""
+    return statistics.median(mean_per_call(fn, number) for _ in range(7))
 
 
 def period_counts(prob: OrbitProblem, u, variational: bool) -> dict:
