@@ -5,8 +5,6 @@ answers, and the momentum balance about the tiptoe across the leg's heel impact.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pinocchio as pin
 import pytest

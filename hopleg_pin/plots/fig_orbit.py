@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .common import COLORS, FigureFiles, new_figure, write_figure
+from .common import FigureFiles, new_figure, write_figure
 from .orbits import OrbitPeriod, orbit_period
 
 __all__ = ["fig4", "fig5", "fig6", "leg_points"]
@@ -181,7 +181,7 @@ def fig5(out: Path, *, orbit: OrbitPeriod | None = None, svg: bool = True) -> Fi
     ax3.set_xlabel(r"$z_\mathrm{A}$ [m]")
     ax3.set_ylabel(r"$\theta_r$ [rad]")
     ax3.set_zlabel(r"$\dot z_\mathrm{A}$ [m/s]")
-    ax3.set_title(f"(a) in ($z_A$, $\\theta_r$, $\\dot z_A$)")
+    ax3.set_title("(a) in ($z_A$, $\\theta_r$, $\\dot z_A$)")
     ax3.legend(loc="upper left", fontsize=7)
     for k, (name, unit) in enumerate(_COORDS):
         ax = fig.add_subplot(gs[k // 3, 1 + k % 3])

@@ -35,7 +35,7 @@ from ..body.coords import (DTH1, DTH12, DTH23, DTHR, DXA, DZA, NX, TH1, TH12, TH
                            ZA)
 from ..body.leg import Leg
 from ..hybrid.engine import HybridRun, RunStatus, central_differences, run_hybrid
-from ..hybrid.leg_system import FLIGHT, LegHybridSystem
+from ..hybrid.leg_system import LegHybridSystem
 from ..hybrid.simulate import Hop, hops_of_run
 from ..params import Params
 
