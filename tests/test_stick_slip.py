@@ -68,9 +68,13 @@ def test_block_slides_back_briefly_then_sticks_then_slides_forward(d, variationa
         ("stick", "back"), ("stick", "stuck"), ("slip", "fwd")]
     t_ev = [e.t for e in run.events]
     assert t_ev == pytest.approx([t1, t1 + 2.0 * d / K, 0.5], abs=1e-10)
-    # the backward excursion: its depth is d^2 / (2 k) at its middle
+    # the backward excursion: v = -d^2 / (2 k) at its middle (from the dense output: at
+    # d = 1e-3 the arc may be a single step whose two ends both sit on v = 0)
     back = run.arcs[1]
-    assert back.mode == "back" and np.min(back.x[:, 1]) <= 0.0
+    t_mid = t1 + d / K
+    assert back.mode == "back"
+    assert back.sample(np.array([t_mid]), 3)[0, 1] == pytest.approx(-d ** 2 / (2.0 * K),
+                                                                     rel=1e-6, abs=1e-12)
     x1 = v0 * t1 - 2.0 * t1 ** 2 + 4.0 / 3.0 * t1 ** 3
     x_end = x1 - d ** 3 / 96.0 + 4.0 / 3.0 * 0.3 ** 3
     xf = run.arcs[-1].x[-1]
