@@ -76,12 +76,18 @@ def same_map(a, b, tol=1e-9) -> bool:
     return True
 
 
-def cached_solve(p, x0) -> float:
-    t = time.perf_counter()
-    res = find_orbit(p, x0)
-    dt = time.perf_counter() - t
-    assert res.converged, res.status
-    return dt
+def cached_solve(p, x0, repeats: int = 3) -> float:
+    """The median wall time of a warm cached solve [s]: a first solve builds the model and
+    warms the caches (a one-time cost no map point pays again), then ``repeats`` timed ones."""
+    times = []
+    for i in range(repeats + 1):
+        t = time.perf_counter()
+        res = find_orbit(p, x0)
+        dt = time.perf_counter() - t
+        assert res.converged, res.status
+        if i:
+            times.append(dt)
+    return float(np.median(times))
 
 
 def bench(grid) -> dict:

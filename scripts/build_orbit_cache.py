@@ -12,6 +12,13 @@ simulation, P_Pi continued to 0.01), ``C_spin`` continued in K_v from it. ``B_he
 held-wheel start under that reading (case B's gains, stance P_r = 400, D_r = 30, flight hold
 40 N m/rad), converged by Newton from a short simulation. Progress goes to stderr; each
 converged entry is written at once, so an interrupted run keeps what it found.
+
+    python scripts/build_orbit_cache.py --polish
+
+re-converges, by Newton from its stored state, every entry whose parameters can be named
+(the six above, the ``*_heel`` entries and the ``*_spin_PPi*`` starts), after a change of
+the integrator or its tolerances that moves the orbits by ~1e-7 but not their nature.
+An entry whose parameters it cannot rebuild (its digest does not match) is left as it is.
 """
 
 from __future__ import annotations
@@ -63,16 +70,64 @@ def derive(name: str, entries: dict, say) -> dict | None:
                 params_digest=params_digest(p), note=note)
 
 
+def entry_params(name: str):
+    """The parameter set a cache entry was converged for, rebuilt from its name (None when
+    the name does not say)."""
+    base = load_params()
+    spin = "_spin" in name
+    case = name[0]
+    if name == "B_held":
+        return replace_path(params_at(base.case("B"), 0, 0.0, HOLD_ROUTE.stages), SPIN, True)
+    if case not in "ABC":
+        return None
+    p = base.case(case)
+    if spin:
+        p = replace_path(p, SPIN, True)
+    rest = name[1:].replace("_spin", "")
+    if rest.startswith("_PPi"):
+        p = replace_path(p, "control.P_Pi", float(rest[4:]))
+    elif rest == "_heel":
+        p = replace_path(p, "contact.heel", True)
+    elif rest:
+        return None
+    return p
+
+
+def polish(entries: dict, say) -> bool:
+    ok = True
+    for name, e in entries.items():
+        p = entry_params(name)
+        if p is None or params_digest(p) != e.get("params_digest"):
+            say(f"{name}: parameters not rebuilt from the name; left as it is")
+            continue
+        res = find_orbit(p, np.array(e["touchdown_state"]), analyse=False)
+        if not res.converged:
+            say(f"{name}: Newton failed ({res.status.value}); left as it is")
+            ok = False
+            continue
+        moved = float(np.max(np.abs(res.touchdown_state - np.array(e["touchdown_state"]))))
+        e["touchdown_state"] = [float(v) for v in res.touchdown_state]
+        say(f"{name}: {res.iterations} Newton iterations, moved {moved:.2e}")
+    return ok
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--cases", nargs="+", default=["A", "B", "C", "B_held", "B_spin", "C_spin"])
     ap.add_argument("--output", type=Path, default=cache_path())
+    ap.add_argument("--polish", action="store_true",
+                    help="re-converge the stored entries by Newton (no derivation)")
     args = ap.parse_args()
     entries = load_cache(args.output) if args.output.exists() else {}
     t0 = time.perf_counter()
 
     def say(msg):
         print(f"[{time.perf_counter() - t0:7.1f} s] {msg}", file=sys.stderr, flush=True)
+
+    if args.polish:
+        ok = polish(entries, say)
+        store(entries, args.output)
+        return 0 if ok else 1
 
     ok = True
     for name in args.cases:

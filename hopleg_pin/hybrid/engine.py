@@ -354,8 +354,14 @@ def _integrate_arc(mode: Mode, t0: float, x0: Vector, t_stop: float, rtol: float
     t_bound = min(t_stop, t0 + mode.max_duration)
     if variational:
         # step-size control on the state only: Phi rides on the steps the state needs (a huge
-        # atol takes its entries out of the error norm); the FD twin checks its accuracy
-        atol = np.concatenate([np.full(n, atol), np.full(n * n, 1e12)])
+        # atol takes its entries out of the error norm); the FD twin checks its accuracy.
+        # DOP853's norm is the RMS over all n + n^2 entries, so the state's tolerances are
+        # divided by sqrt(n + 1): its error norm is then the plain run's, and the residual
+        # of a variational run is the plain residual (not sqrt(13) noisier, which left
+        # Newton stalling on jumps of ~1e-7 between neighbouring step sequences)
+        k = 1.0 / math.sqrt(n + 1.0)
+        atol = np.concatenate([np.full(n, atol * k), np.full(n * n, 1e12)])
+        rtol = np.concatenate([np.full(n, rtol * k), np.full(n * n, rtol)])
     guards = [tr.guard for tr in mode.transitions]
     try:
         solver = DOP853(fun, t0, y0, t_bound, rtol=rtol, atol=atol, max_step=max_step)
