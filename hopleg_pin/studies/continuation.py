@@ -29,7 +29,7 @@ from .orbit import SCALE, OrbitProblem, OrbitResult, find_orbit, state_of, unkno
 
 __all__ = ["OrbitBranch", "OrbitData", "ContinuedOrbit", "continue_orbit", "get_path",
            "interpolate_params", "nearest_cached", "cached_by_distance",
-           "continue_from_nearest"]
+           "continue_from_nearest", "jump_beyond", "stopped_short", "MAX_JUMPS"]
 
 
 @dataclass(frozen=True)
@@ -146,6 +146,36 @@ def _walk(params_of, u_start, p0: float, p1: float, *, ds, ds_max, max_steps, pr
         F_p=orbit.F_p, progress=say,
         on_point=on_point)
     return branch, orbit
+
+
+#: times a walk may jump past the end of its smooth branch (see :func:`jump_beyond`)
+MAX_JUMPS = 3
+
+
+def stopped_short(walk: ArclengthResult) -> bool:
+    """The walk ended before its target: the branch folded back out of the range, or the
+    corrector failed down to the smallest step (an event change ends the smooth branch:
+    the residual is continuous there but its Jacobian or the event sequence is not)."""
+    return bool(walk.points) and (
+        walk.status is ArclengthStatus.STEP_TOO_SMALL or
+        (walk.status is ArclengthStatus.LEFT_RANGE and bool(walk.folds)))
+
+
+def jump_beyond(orbit: OrbitBranch, walk: ArclengthResult, h: float, p_end: float = 1.0):
+    """Newton at a fixed p a little beyond the furthest point the walk reached (toward
+    ``p_end``, steps of h/4, h/2, h), from that point's orbit, as natural continuation would
+    do: (p, u) of the orbit found there, or None. Used where a walk stops short
+    (:func:`stopped_short`); the orbit may lie on another branch, which is fine for a route
+    that only looks for a start: the target's orbit is converged and analysed at the end."""
+    up = p_end >= walk.points[0].p
+    far = (max if up else min)(walk.points, key=lambda q: q.p)
+    for k in (1, 2, 4):
+        p = far.p + (k * 0.25 * h if up else -k * 0.25 * h)
+        p = min(p_end, p) if up else max(p_end, p)
+        res = orbit.solve(far.u, p)
+        if res.converged:
+            return p, res.u
+    return None
 
 
 def continue_orbit(params: Params, path: str, target: float, guess: np.ndarray, *,
@@ -298,9 +328,20 @@ def _line(start: Params, target: Params, u0, name: str, ds, ds_max, max_steps,
     num, _ = _differences(start, target)
     say(f"continuing cached orbit {name!r} to the target along s in [0, 1] "
         f"({len(num)} parameters: {', '.join(num[:6])}{', ...' if len(num) > 6 else ''})")
-    branch, _ = _walk(lambda s, a=start: interpolate_params(a, target, s), u0, 0.0, 1.0,
-                      ds=ds, ds_max=ds_max, max_steps=max_steps, progress=say,
-                      on_point=None, label=f"from {name}")
+    s0, u = 0.0, u0
+    for jumps in range(MAX_JUMPS + 1):
+        branch, orbit = _walk(lambda s, a=start: interpolate_params(a, target, s), u, s0,
+                              1.0, ds=ds, ds_max=ds_max, max_steps=max_steps, progress=say,
+                              on_point=None, label=f"from {name}")
+        if jumps == MAX_JUMPS or not stopped_short(branch):
+            break
+        jump = jump_beyond(orbit, branch, ds * (1.0 - s0))
+        if jump is None:
+            break
+        far = max(q.p for q in branch.points)
+        s0, u = jump
+        say(f"from {name}: the walk stopped at s={far:.4g} ({branch.status.value}); Newton "
+            f"beyond it converged at s={s0:.4g}: walking on from there")
     if branch.status is not ArclengthStatus.COMPLETED:
         say(f"from {name}: {branch.status.value} ({branch.message})")
     return branch

@@ -5,8 +5,9 @@ parameters to the requested ones in stages, each stage walked by the continuatio
 (pseudo-arclength in the stage's s from 0 to 1, every converged point checkpointed).
 ``first_orbit`` first continues the nearest cached orbit along the straight line in
 parameter space (:func:`.continuation.continue_from_nearest`), then tries ``DEFAULT_ROUTES``
-in order. Where a stage's branch folds back before the stage's end, the stage jumps across
-the fold by Newton at a fixed s just beyond it (onto another branch, as natural continuation
+in order. Where a stage's walk stops short of the stage's end (its branch folds back, or an
+event change ends the smooth branch), the stage jumps past it by Newton at a fixed s just
+beyond (:func:`.continuation.jump_beyond`, onto another branch, as natural continuation
 would) and walks on from there, at most ``MAX_JUMPS`` times; the jump is in the result's steps.
 
 - ``SIM_ROUTE``: no stages. Under the default reading (Pi_A without the wheel's spin) the
@@ -43,7 +44,8 @@ from ..files import write_atomic
 from ..hybrid.simulate import default_touchdown_state, simulate
 from ..params import Params, get_path, replace_path
 from .cache import params_digest
-from .continuation import OrbitBranch, continue_from_nearest
+from .continuation import (MAX_JUMPS, OrbitBranch, continue_from_nearest, jump_beyond,
+                           stopped_short)
 from .orbit import SCALE, OrbitResult, find_orbit, unknowns_of
 
 __all__ = ["Route", "SIM_ROUTE", "PPI_ROUTE", "HOLD_ROUTE", "KV_ROUTE", "DEFAULT_ROUTES",
@@ -109,7 +111,7 @@ class HomotopyStep:
     residual_norm: float
     periods: int = 0
     failed_steps: int = 0
-    jumped: bool = False     # reached by Newton across a fold of the stage's branch
+    jumped: bool = False     # reached by Newton past where the stage's walk stopped short
 
 
 class HomotopyStatus(Enum):
@@ -231,24 +233,6 @@ def first_orbit(target: Params, *, routes: Sequence[Route] = DEFAULT_ROUTES,
     return dataclasses.replace(res, message="; ".join(failures))
 
 
-#: times a stage may jump across a fold of its branch (see :func:`_jump_across_fold`)
-MAX_JUMPS = 3
-
-
-def _jump_across_fold(orbit: OrbitBranch, walk, h: float):
-    """Where the stage's branch folds back before s = 1, Newton at fixed s a little beyond
-    the furthest point reached, from that point's orbit, as natural continuation would do:
-    (s, u) of an orbit on another branch, or None. A route only finds a start, so any orbit
-    it lands on is fine: the target's orbit is converged and analysed at the end."""
-    far = max(walk.points, key=lambda q: q.p)
-    for k in (1, 2, 4):
-        s = min(1.0, far.p + k * 0.25 * h)
-        res = orbit.solve(far.u, s)
-        if res.converged:
-            return s, res.u
-    return None
-
-
 def homotopy_orbit(target: Params, *, route: Route = PPI_ROUTE,
                    guess: np.ndarray | None = None, checkpoint: Path | None = None,
                    progress: Callable[[str], None] | None = None) -> HomotopyResult:
@@ -303,17 +287,17 @@ def homotopy_orbit(target: Params, *, route: Route = PPI_ROUTE,
                                     p_scale=None, ds=2 * h, ds_min=h / 64, ds_max=8 * h,
                                     max_steps=20 * route.steps_per_stage, F_p=orbit.F_p,
                                     on_point=on_point)
-            if walk.status is not ArclengthStatus.LEFT_RANGE or not walk.folds:
+            if not stopped_short(walk):
                 break
-            jump = _jump_across_fold(orbit, walk, h)
+            jump = jump_beyond(orbit, walk, h)
             if jump is None:
                 break
             s0, u_from = jump
             steps.append(HomotopyStep(stage, s0, True, 0, 0.0, 0, 0, jumped=True))
             _save_checkpoint(checkpoint, target, route, stage, s0, u_from)
-            say(f"homotopy stage {stage + 1}/{n}: the branch folds back at "
-                f"s={max(q.p for q in walk.points):.4f}; Newton beyond it converged at "
-                f"s={s0:.4f} (another branch): walking on from there")
+            say(f"homotopy stage {stage + 1}/{n}: the walk stopped at "
+                f"s={max(q.p for q in walk.points):.4f} ({walk.status.value}); Newton beyond "
+                f"it converged at s={s0:.4f} (another branch): walking on from there")
         if walk.status is not ArclengthStatus.COMPLETED:
             last = walk.end
             orbit_last = None
