@@ -187,3 +187,66 @@ def test_event_change_is_located_to_1e6_on_a_curved_branch(beyond):
         assert 0.0 <= p_star - bif.value < 1e-5, bif.value - p_star
         assert math.sin(bif.value) < 0.6
     assert bif.evaluations < 120
+
+
+@pytest.mark.parametrize("kind", ["grazing_pair", "switch_meets_liftoff"])
+def test_event_change_with_event_times_is_located_in_far_fewer_solves(kind):
+    """The same branch x = sin p, its events changing where x crosses 0.6. With the events'
+    times in the points' info the locator extrapolates the vanishing events' time gap to
+    zero: a grazing pair (two switches at 0.5 -+ sqrt(0.6 - x), gap^2 linear) or a switch
+    at 0.5 - 0.7 (0.6 - x) meeting the lift-off at 0.5 (gap linear). Located to 1e-6 like
+    the bisection, in at most half its solves."""
+    p_star = math.asin(0.6)
+
+    def F(u, p):
+        return (np.array([0.5 * (u[0] + math.sin(p)) - u[0]]), np.array([[-0.5]]))
+
+    def info(u, with_times):
+        x = u[0]
+        if kind == "grazing_pair":
+            if x < 0.6:
+                sig, t = ("impact", "sw", "sw", "touchdown"), (0.0, 0.5 - math.sqrt(0.6 - x),
+                                                              0.5 + math.sqrt(0.6 - x), 1.0)
+            else:
+                sig, t = ("impact", "touchdown"), (0.0, 1.0)
+        elif x < 0.6:
+            sig, t = ("impact", "sw", "liftoff", "touchdown"), (0.0, 0.5 - 0.7 * (0.6 - x),
+                                                                0.5, 1.0)
+        else:
+            sig, t = ("impact", "liftoff", "touchdown"), (0.0, 0.5, 1.0)
+        return PointInfo((0.5 + 0j,), sig, times=t if with_times else ())
+
+    found = {}
+    for with_times in (False, True):
+        def hook(u, p, w=with_times):
+            return info(u, w)
+        ia, ib = info(np.array([math.sin(0.3)]), with_times), \
+            info(np.array([math.sin(0.9)]), with_times)
+        a = BranchPoint(0.3, np.array([math.sin(0.3)]), 0.5, ia.signature, 1.0, (0.5 + 0j,),
+                        ia.times)
+        b = BranchPoint(0.9, np.array([math.sin(0.9)]), 0.5, ib.signature, 1.0, (0.5 + 0j,),
+                        ib.times)
+        (bif,) = locate_bifurcations([a, b], BranchSolver(F, hook=hook))
+        assert bif.type is BifurcationType.EVENT_CHANGE and bif.located
+        assert abs(bif.value - p_star) < 1e-6, (with_times, bif.value - p_star)
+        found[with_times] = bif.evaluations
+    assert found[True] <= 0.5 * found[False], found
+
+
+def test_a_walk_that_crawls_between_two_targets_ends_after_max_extra_points():
+    """The branch u = 1 / (0.55 - p) runs off to infinity before the target 0.6: without a
+    limit the walk spends its max_steps approaching p = 0.55; with ``max_extra`` it ends
+    (CRAWLING) after that many points in a row between two targets."""
+    def F(u, p):
+        return np.array([u[0] * (0.55 - p) - 1.0]), np.array([[0.55 - p]])
+
+    kw = dict(direction=1.0, bounds=(0.0, 1.0), targets=[0.1 * k for k in range(11)],
+              ds=0.1, ds_max=0.4, max_steps=60)
+    free = pseudo_arclength(F, np.array([1.0 / 0.55]), 0.0, **kw)
+    capped = pseudo_arclength(F, np.array([1.0 / 0.55]), 0.0, max_extra=5, **kw)
+    assert free.status is ArclengthStatus.MAX_STEPS
+    assert capped.status is ArclengthStatus.CRAWLING
+    extra = [q.kind for q in capped.points][-5:]
+    assert extra == [PointKind.EXTRA] * 5 and len(capped.points) < len(free.points)
+    # the same walk up to where it stopped
+    assert [q.p for q in capped.points] == [q.p for q in free.points[:len(capped.points)]]

@@ -13,7 +13,8 @@ import pytest
 from hopleg_pin import load_params
 from hopleg_pin.studies.cache import load_cache
 from hopleg_pin.analysis import PointKind
-from hopleg_pin.studies.sweep import PointStore, SweepStatus, crossings, grid_values, sweep
+from hopleg_pin.studies.sweep import (INDICATORS, PointStore, SweepPoint, SweepStatus, crossings,
+                                     grid_values, sweep)
 
 
 def test_crossings_interpolate_sign_changes():
@@ -256,7 +257,29 @@ def test_a_store_from_before_the_walk_columns_is_read_and_extended(case_a, tmp_p
     (pt,) = PointStore(tmp_path, p, "control.Kv", 0.4, 0.45, 0.05).open()
     assert pt.value == 0.4 and pt.kind is PointKind.TARGET
     header = (tmp_path / "points.csv").read_text().splitlines()[0].split(",")
-    assert header == store._fields and header[-1] == "multipliers"
+    assert header == store._fields and header[-1] == "event_times"
+
+
+def test_a_store_from_before_the_event_times_is_read_and_extended(case_a, tmp_path):
+    """points.csv with the walk columns but no event_times (stores before it): resumed, the
+    points without times (their event changes are then located by bisection alone)."""
+    p, x0 = case_a
+    store = PointStore(tmp_path, p, "control.Kv", 0.4, 0.45, 0.05)
+    store.open()
+    fields = store._fields[:store._fields.index("event_times")]
+    pt0 = SweepPoint(0.4, 0, True, 0.75, {k: 0.0 for k in INDICATORS}, tuple(x0),
+                     events=("liftoff", "touchdown"), event_times=(0.1, 0.8))
+    row = {k: v for k, v in pt0.row().items() if k in fields}
+    with (tmp_path / "points.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fields)
+        w.writeheader()
+        w.writerow(row)
+    (pt,) = PointStore(tmp_path, p, "control.Kv", 0.4, 0.45, 0.05).open()
+    assert pt.events == ("liftoff", "touchdown") and pt.event_times == ()
+    header = (tmp_path / "points.csv").read_text().splitlines()[0].split(",")
+    assert header == store._fields
+    again = SweepPoint.from_row(pt0.row())
+    assert again.event_times == (0.1, 0.8)      # written and read back exactly
 
 
 def test_interpolated_parameters_move_every_differing_number_together():

@@ -52,6 +52,7 @@ class ArclengthStatus(Enum):
     LEFT_RANGE = "left_range"          # turned back (fold) and left ``bounds`` behind
     STEP_TOO_SMALL = "step_too_small"  # the corrector failed down to ``ds_min``
     MAX_STEPS = "max_steps"
+    CRAWLING = "crawling"              # ``max_extra`` points in a row between two targets
     START_FAILED = "start_failed"      # F or its tangent cannot be evaluated at the start
 
 
@@ -291,6 +292,7 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
                      dp_fd: float = 1e-6, hook: Callable | None = None,
                      natural_min: float = 0.3,
                      previous=None, tangent_by_fit: bool = False,
+                     max_extra: int | None = None,
                      on_point: Callable[[ArclengthPoint], None] | None = None,
                      progress: Callable[[str], None] | None = None) -> ArclengthResult:
     """Walk the branch through the converged ``(u0, p0)``.
@@ -306,7 +308,10 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
     perpendicular to the tangent. ``p_scale=None``: chosen at the start so that u and p
     weigh alike along the tangent (``p_scale = 1 / |du/dp|``), and then ``ds``, ``ds_min``
     and ``ds_max`` are parameter increments (along the start tangent). ``on_point`` is
-    called with every accepted point.
+    called with every accepted point. ``max_extra``: the walk ends (``CRAWLING``) after that
+    many points in a row that are not on a target (where the corrector only converges in
+    tiny steps, typically toward the end of a branch, the walk would otherwise spend its
+    ``max_steps`` crawling between two grid values).
     """
     say = progress or (lambda m: None)
     auto = p_scale is None
@@ -392,6 +397,7 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
     n_u = y.size - 1
     walked = [y]                    # the last two walk points (scaled), for the fitted tangent
     failed = 0
+    extra_run = 0                   # points in a row not on a target
     i_walk = 0                      # index of the last walk point (the polished ones aside)
     for _ in range(max_steps):
         t_step = time.perf_counter()
@@ -481,6 +487,12 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
         walked = [walked[-1], corr.y]
         if p_end is not None and abs(p_new - p_end) <= p_tol:
             return end(ArclengthStatus.COMPLETED, "")
+        extra_run = 0 if pt.kind is PointKind.TARGET or (landing is None and jumped) \
+            else extra_run + 1
+        if max_extra is not None and extra_run >= max_extra:
+            return end(ArclengthStatus.CRAWLING,
+                       f"{extra_run} points in a row between two targets, the last at "
+                       f"p={p_new:.6g} with ds={sigma:.3g}")
         grow = 2.0 if corr.iterations <= 1 else (1.3 if corr.iterations == 2 else 0.7)
         ds = min(ds * grow, ds_max)
     return end(ArclengthStatus.MAX_STEPS, f"{max_steps} steps")

@@ -9,15 +9,19 @@ Between two consecutive points of a branch (from :func:`.arclength.pseudo_arclen
   ``fold``, through -1 ``period_doubling``, a complex pair ``neimark_sacker`` (its angle);
 - ``dp/ds`` changes sign -> ``branch_fold``, located where the tangent's p component is 0;
 - the event signature changes (for a hybrid orbit: the sequence of event names in a period,
-  e.g. a switch meeting lift-off, a grazing) -> ``event_change``, located by bisection.
+  e.g. a switch meeting lift-off, a grazing) -> ``event_change``, located by bisection on
+  the chord, sped up where the points carry their event times: the events one side has and
+  the other lacks meet a neighbouring event at the change, so their time gap (squared for
+  a pair that vanishes together, a grazing) is extrapolated to zero, secant-wise.
 
 The problem supplies, through the solver's hook, a :class:`PointInfo` per point (its
-multipliers and its event signature).
+multipliers, its event signature and, optionally, the events' times).
 """
 
 from __future__ import annotations
 
 import cmath
+import difflib
 import math
 from dataclasses import dataclass
 from enum import Enum
@@ -53,6 +57,7 @@ class PointInfo:
     multipliers: tuple[complex, ...]
     signature: tuple[str, ...] = ()
     data: object = None
+    times: tuple[float, ...] = ()    # of the signature's events (s), where the problem has them
 
     @property
     def spectral_radius(self) -> float:
@@ -70,13 +75,14 @@ class BranchPoint:
     signature: tuple[str, ...] = ()
     dp_ds: float | None = None
     multipliers: tuple[complex, ...] = ()
+    times: tuple[float, ...] = ()    # of the signature's events (s), where known
 
     @classmethod
     def of(cls, pt: ArclengthPoint) -> "BranchPoint":
         info: PointInfo = pt.info
         return cls(pt.p, pt.u, info.spectral_radius, tuple(info.signature),
                    None if pt.tangent is None else float(pt.tangent[-1]),
-                   tuple(info.multipliers))
+                   tuple(info.multipliers), tuple(info.times))
 
 
 @dataclass(frozen=True)
@@ -94,7 +100,8 @@ class Bifurcation:
     def to_dict(self) -> dict:
         d = dict(value=self.value, type=self.type.value,
                  multipliers=[[float(z.real), float(z.imag)] for z in self.multipliers],
-                 bracket=list(self.bracket), located=self.located)
+                 bracket=list(self.bracket), located=self.located,
+                 evaluations=self.evaluations)
         if self.angle is not None:
             d["angle"] = self.angle
             d["angle_deg"] = math.degrees(self.angle)
@@ -129,6 +136,7 @@ class _Chord:
         self.evals0 = solver.evaluations
         self.fp0 = np.zeros(self.ya.size - 1)
         self._fp = None
+        self._solved = {0.0: self.ya, self.L: self.yb}   # sigma -> branch point (scaled y)
 
     def fp(self):
         """A frozen dF/dp for the corrector: taken once at a (F_p of one point)."""
@@ -140,11 +148,23 @@ class _Chord:
                 self._fp = self.fp0
         return self._fp
 
+    def predict(self, sigma: float) -> np.ndarray:
+        """The start of the corrector at sigma: the line through the solved branch points
+        on either side (its error shrinks with the square of their distance, so a narrow
+        bracket's solves converge in one step), on the chord's hyperplane at sigma."""
+        below = [k for k in self._solved if k <= sigma]
+        above = [k for k in self._solved if k >= sigma]
+        s0, s1 = max(below), min(above)
+        if s1 == s0:
+            return self._solved[s0].copy()
+        w = (sigma - s0) / (s1 - s0)
+        return (1.0 - w) * self._solved[s0] + w * self._solved[s1]
+
     def solve(self, sigma: float) -> tuple[Correction, object]:
-        y = self.ya + sigma * self.c
-        corr = self.solver.correct(y, self.c, self.fp())
+        corr = self.solver.correct(self.predict(sigma), self.c, self.fp())
         if not corr.converged:
             raise _NoPoint(f"no branch point at sigma={sigma:.3g} ({corr.status.value})")
+        self._solved[float(sigma)] = corr.y
         u, p = self.solver.up_of(corr.y)
         info = self.solver.hook(u, p) if self.solver.hook is not None else None
         return corr, info
@@ -247,6 +267,55 @@ def _branch_fold(solver, a, b, tol_p) -> Bifurcation:
                        u=solver.up_of(corr.y)[0], evaluations=chord.evaluations)
 
 
+def _vanishing(rich: tuple[str, ...], poor: tuple[str, ...]) -> tuple[tuple[int, ...], int]:
+    """The indices of the events of ``rich`` that ``poor`` lacks (aligned by difflib), and
+    the power that makes their time gap linear in the parameter near the change: 2 where
+    two of them are adjacent (a pair vanishing together: a grazing, gap ~ sqrt), else 1
+    (an event crossing its neighbour)."""
+    sm = difflib.SequenceMatcher(a=rich, b=poor, autojunk=False)
+    idx = tuple(k for tag, i1, i2, _, _ in sm.get_opcodes() if tag in ("delete", "replace")
+                for k in range(i1, i2))
+    return idx, (2 if any(b - a == 1 for a, b in zip(idx, idx[1:])) else 1)
+
+
+def _time_gap(times: tuple[float, ...], idx: tuple[int, ...]) -> float | None:
+    """The time gap that closes at the change: between two adjacent events of ``idx`` (a
+    pair vanishing together), else between one of them and its nearer neighbour."""
+    pairs = [times[k + 1] - times[k] for k, k1 in zip(idx, idx[1:]) if k1 == k + 1]
+    gaps = pairs or [times[j] - times[j - 1] for k in idx for j in (k, k + 1)
+                     if 0 < j < len(times)]
+    return min(gaps) if gaps else None
+
+
+class _GapModel:
+    """Where a side's events carry times: the secant root of (time gap)^m along sigma,
+    from that side's two solved points nearest the change."""
+
+    def __init__(self, rich, poor):
+        self.signature = tuple(rich)
+        self.idx, self.m = _vanishing(tuple(rich), tuple(poor))
+        self.points: list[tuple[float, float]] = []      # (sigma, gap^m)
+
+    def add(self, sigma: float, info) -> None:
+        if not self.idx or tuple(info.signature) != self.signature:
+            return
+        times = tuple(getattr(info, "times", ()) or ())
+        if len(times) != len(self.signature):
+            return
+        g = _time_gap(times, self.idx)
+        if g is not None:
+            self.points.append((sigma, max(g, 0.0) ** self.m))
+
+    def root(self, toward: float) -> float | None:
+        """The predicted sigma of the change from the two points nearest ``toward``."""
+        if len(self.points) < 2:
+            return None
+        (s1, g1), (s2, g2) = sorted(self.points, key=lambda q: abs(q[0] - toward))[:2]
+        if g1 == g2 or s1 == s2:
+            return None
+        return s1 - g1 * (s2 - s1) / (g2 - g1)
+
+
 def _event_change(solver, a, b, tol_p) -> Bifurcation:
     chord = _Chord(solver, a, b)
     lo, hi = 0.0, chord.L
@@ -258,6 +327,13 @@ def _event_change(solver, a, b, tol_p) -> Bifurcation:
     # moves by |c_p| p_scale per unit sigma there), ten times finer, because the corrected
     # points' p move faster than the chord's where the branch bends away from it.
     rate = abs(float(chord.c[-1])) * solver.p_scale
+    tol_sigma = tol_p / rate if rate > 0.0 else 0.0
+    models = (_GapModel(a.signature, b.signature), _GapModel(b.signature, a.signature))
+    for mo in models:                           # the two ends, where their times are known
+        mo.add(0.0, a)
+        mo.add(chord.L, b)
+    widths = [hi - lo]              # the bracket after each solve (the safeguard's record)
+    prev_root = None
     ok = False
     for _ in range(80):
         if (info_lo is not None and info_hi is not None and hi_on_branch
@@ -266,17 +342,41 @@ def _event_change(solver, a, b, tol_p) -> Bifurcation:
             break
         if hi - lo <= 1e-12 * chord.L:
             break
-        mid = 0.5 * (lo + hi)
+        trial = 0.5 * (lo + hi)
+        # a model step is allowed while the model steps keep halving the bracket every two
+        # solves; else this solve bisects
+        stalled = len(widths) >= 3 and widths[-1] > 0.5 * widths[-3] and prev_root is not None
+        roots = [] if stalled or tol_sigma == 0.0 else [
+            r for r in (models[0].root(hi), models[1].root(lo) if hi_on_branch else None)
+            if r is not None and lo < r < hi]
+        if roots:
+            r = roots[0]
+            # probe just past the predicted change, on the side whose end is further off,
+            # by more than the prediction's error (estimated by its last move; on the
+            # first prediction a tenth of the way it extrapolated)
+            near = min(abs(r - q[0]) for mo in models for q in mo.points)
+            delta = 2.0 * abs(r - prev_root) if prev_root is not None else 0.1 * near
+            delta = max(delta, 0.25 * tol_sigma)
+            probe = r - delta if r - lo > hi - r else r + delta
+            if lo + 1e-3 * (hi - lo) < probe < hi - 1e-3 * (hi - lo):
+                trial = probe
+            prev_root = r
+        else:
+            prev_root = None
         try:
-            corr, info = chord.solve(mid)
+            corr, info = chord.solve(trial)
         except _NoPoint:
             # no smooth orbit there: the change lies at or before it
-            hi, p_hi, hi_on_branch = mid, solver.up_of(chord.ya + mid * chord.c)[1], False
+            hi, p_hi, hi_on_branch = trial, solver.up_of(chord.ya + trial * chord.c)[1], False
+            widths.append(hi - lo)
             continue
+        for mo in models:
+            mo.add(trial, info)
         if tuple(info.signature) == tuple(a.signature):
-            lo, p_lo, info_lo, u_lo = mid, chord.p_of(corr), info, solver.up_of(corr.y)[0]
+            lo, p_lo, info_lo, u_lo = trial, chord.p_of(corr), info, solver.up_of(corr.y)[0]
         else:
-            hi, p_hi, info_hi, hi_on_branch = mid, chord.p_of(corr), info, True
+            hi, p_hi, info_hi, hi_on_branch = trial, chord.p_of(corr), info, True
+        widths.append(hi - lo)
     mult = tuple(info_lo.multipliers) if info_lo is not None else ()
     after = info_hi.signature if info_hi is not None else b.signature
     # where no orbit could be solved beyond, the last orbit with a's events marks the change

@@ -101,7 +101,8 @@ class OrbitBranch:
         hops, _ = hops_of_run(prob.system, run, x0)
         return PointInfo(tuple(complex(z) for z in fl.nontrivial),
                          tuple(e.name for e in run.events),
-                         OrbitData(x0, fl, hops[0] if hops else None))
+                         OrbitData(x0, fl, hops[0] if hops else None),
+                         tuple(float(e.t) for e in run.events))
 
     def solve(self, u0, p, *, tol: float = 1e-9, max_iter: int = 12):
         """Damped Newton at the fixed ``p`` (a start point): the ShootingResult."""

@@ -58,7 +58,7 @@ INDICATORS = {
 
 #: columns added after the first sweeps (at the end of a row): how the walk made the point
 WALK_COLUMNS = ("kind", "iterations", "periods", "plain_periods", "failed_steps", "seconds",
-                "dp_ds", "events", "multipliers")
+                "dp_ds", "events", "multipliers", "event_times")
 
 
 def _multipliers_text(ms) -> str:
@@ -80,7 +80,8 @@ class SweepPoint:
     what the walk spent on it: corrector ``iterations``, variational ``periods``,
     ``plain_periods`` (for dF/dp) and ``failed_steps`` (corrector tries given up before
     it), ``seconds`` of wall time. ``dp_ds``: the p component of the branch tangent (None
-    for a polished grid point); ``events``: the event names of its period."""
+    for a polished grid point); ``events``: the event names of its period, ``event_times``
+    their times from the impact [s]."""
 
     value: float
     direction: int                      # +1 walking up, -1 walking down, 0 the start
@@ -97,6 +98,7 @@ class SweepPoint:
     dp_ds: float | None = None
     events: tuple[str, ...] = ()
     multipliers: tuple[complex, ...] = ()
+    event_times: tuple[float, ...] = ()
 
     def row(self) -> dict:
         r = dict(value=self.value, direction=self.direction, stable=int(self.stable),
@@ -106,7 +108,8 @@ class SweepPoint:
                  plain_periods=self.plain_periods, failed_steps=self.failed_steps,
                  seconds=round(self.seconds, 4),
                  dp_ds="" if self.dp_ds is None else self.dp_ds,
-                 events=" ".join(self.events), multipliers=_multipliers_text(self.multipliers))
+                 events=" ".join(self.events), multipliers=_multipliers_text(self.multipliers),
+                 event_times=" ".join(f"{t:.17g}" for t in self.event_times))
         return r
 
     @classmethod
@@ -118,14 +121,17 @@ class SweepPoint:
                         failed_steps=int(r["failed_steps"]), seconds=float(r["seconds"]),
                         dp_ds=float(r["dp_ds"]) if r["dp_ds"] not in ("", None) else None,
                         events=tuple((r["events"] or "").split()),
-                        multipliers=_multipliers_of(r["multipliers"] or ""))
+                        multipliers=_multipliers_of(r["multipliers"] or ""),
+                        event_times=tuple(float(t) for t in
+                                          (r.get("event_times") or "").split()))
         return cls(float(r["value"]), int(r["direction"]), bool(int(r["stable"])),
                    float(r["spectral_radius"]), {k: float(r[k]) for k in INDICATORS},
                    tuple(float(r[f"x{i}"]) for i in range(12)), **walk)
 
     def branch_point(self) -> BranchPoint:
         return BranchPoint(self.value, unknowns_of(np.array(self.touchdown_state)),
-                           self.spectral_radius, self.events, self.dp_ds, self.multipliers)
+                           self.spectral_radius, self.events, self.dp_ds, self.multipliers,
+                           self.event_times)
 
 
 @dataclass(frozen=True)
@@ -290,6 +296,11 @@ def _write_json(path: Path, data) -> None:
     write_atomic(path, json.dumps(data, indent=2, default=float) + "\n")
 
 
+#: a direction ends after this many walk points in a row between two grid values (where
+#: the corrector converges only in tiny steps, near a branch's end; a fold takes fewer)
+MAX_EXTRA = 12
+
+
 def grid_values(v0: float, lo: float, hi: float, step: float) -> list[float]:
     """``v0 + k step`` within [lo, hi], ascending."""
     k_lo = int(math.floor((v0 - lo) / step + 1e-9))
@@ -307,7 +318,7 @@ def _sweep_point(pt: ArclengthPoint, direction: int) -> SweepPoint:
                       tuple(float(x) for x in data.touchdown_state), pt.kind, pt.iterations,
                       pt.evaluations, pt.fp_evaluations, pt.failed_steps, pt.seconds,
                       None if pt.tangent is None else float(pt.tangent[-1]),
-                      tuple(info.signature), tuple(info.multipliers))
+                      tuple(info.signature), tuple(info.multipliers), tuple(info.times))
 
 
 def _say_point(say, path, pt: SweepPoint) -> None:
@@ -354,7 +365,7 @@ def sweep_direction(params: Params, path: str, lo: float, hi: float, step: float
         bounds=(lo, hi), targets=grid, scale=SCALE, p_scale=None, ds=step,
         ds_min=step / 64, ds_max=4 * step, max_steps=8 * len(grid) + 40,
         F_p=orbit.F_p, hook=orbit.info, previous=previous, on_point=record,
-        tangent_by_fit=True,
+        tangent_by_fit=True, max_extra=MAX_EXTRA,
         progress=lambda m: say(f"{path}: {name}: {m}") if m.startswith(
             ("arclength: corrector", "arclength: fold", "arclength: no polished")) else None)
     if res.status is ArclengthStatus.COMPLETED:
