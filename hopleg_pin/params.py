@@ -174,6 +174,13 @@ class Readings:
     stance_dampers: bool = _p("the flight dampers (3)-(4) (-D_B th12', -D_C th23') act in the "
                               "ground phase too, added to (7)-(8) (false: the paper's (7)-(8))",
                               "-")
+    law_energy_hold: str = _p("which E the ground law (7)-(8) sees in stance: 'none' (E of the "
+                              "current state), 'touchdown' (E measured right after the impact, "
+                              "held through the stance) or 'midstance' (the touchdown value "
+                              "until the CoM's lowest point, z_G' = 0 upward, then E there, "
+                              "held to lift-off); the held value is a 13th state "
+                              "(hybrid/held_energy.py)", "-",
+                              choices=("none", "touchdown", "midstance"))
 
 
 @dataclass(frozen=True)
@@ -390,7 +397,8 @@ def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 #: keys added after parameter files and stored studies were written, with the value that
 #: reproduces the behaviour before them (a file without the key means that value)
 _ADDED_LATER = {("readings", "law_kinetic_energy"): "T",
-                ("readings", "stance_dampers"): False}
+                ("readings", "stance_dampers"): False,
+                ("readings", "law_energy_hold"): "none"}
 
 
 def params_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Params:

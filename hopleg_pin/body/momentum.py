@@ -17,9 +17,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .coords import DTHR, DXA, DZA, NX, T_INV, T_PIN, THR, XA, ZA, state_to_pin
+from .coords import DTHR, DXA, DZA, K_PIN, NQ, NX, T_INV, T_PIN, THR, XA, ZA, state_to_pin
 
-__all__ = ["TiptoeMomentum"]
+__all__ = ["TiptoeMomentum", "ComVerticalVelocity"]
 
 _ZERO6 = np.zeros(6)
 
@@ -118,3 +118,34 @@ class TiptoeMomentum:
     def pi_a_gradient(self, x: np.ndarray) -> np.ndarray:
         """d Pi_A / dx (12,)."""
         return self.signals_jacobian(x)[1][2].copy()
+
+
+class ComVerticalVelocity:
+    """z_G', the CoM's vertical velocity (world z), beside its gradient: the guard of the
+    mid-stance instant of the reading ``law_energy_hold = 'midstance'`` (its upward zero
+    crossing is the CoM's lowest point).
+
+    z_G' = p_z / m with p = A_g v_pin the linear part of the centroidal momentum;
+    d z_G'/dq_pin = (dh_G/dq_pin)[2] / m (computeCentroidalDynamicsDerivatives), d z_G'/dv_pin
+    = A_g[2] / m; paper coordinates by K = blockdiag(T, T)."""
+
+    def __init__(self, model: pin.Model, data: pin.Data):
+        self.model, self.data = model, data
+        self.m = float(sum(I.mass for I in model.inertias))
+        self._g = np.empty(NX)
+
+    def value(self, x: np.ndarray) -> float:
+        """z_G' at x [m/s]."""
+        qp, vp = state_to_pin(x)
+        return float(pin.computeCentroidalMomentum(self.model, self.data, qp, vp).linear[2]) \
+            / self.m
+
+    def gradient(self, x: np.ndarray) -> np.ndarray:
+        """d z_G' / dx (12,) [1/s, 1] (a fresh array)."""
+        qp, vp = state_to_pin(x)
+        dh_dq = pin.computeCentroidalDynamicsDerivatives(self.model, self.data, qp, vp,
+                                                         _ZERO6)[0]
+        g = self._g
+        g[:NQ] = dh_dq[2]
+        g[NQ:] = self.data.Ag[2]
+        return g.dot(K_PIN) / self.m

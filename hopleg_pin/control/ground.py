@@ -91,6 +91,16 @@ class GroundController:
             MC -= self.DC * x.item(DTH23)
         return MB, MC, -self.Pr * th - self.Dr * thd
 
+    def energy_torque_column(self, mode) -> np.ndarray:
+        """d tau / d E (6,), Pinocchio joint order [N m / J]: the derivative of
+        :meth:`values` in the E it is given (-P_E s12, -P_E s23 on ankle and knee). A held E
+        (reading ``law_energy_hold``, hybrid/held_energy.py) is a state of its own; this is
+        its column in the Jacobian."""
+        s12, s23 = self._mode_signs(mode)
+        col = np.zeros(6)
+        col[ANKLE], col[KNEE] = -self.PE * s12, -self.PE * s23
+        return col
+
     def torques(self, x: np.ndarray, mode, qp=None, vp=None) -> np.ndarray:
         """Control torques in the stance mode ``mode`` at x, Pinocchio joint order [N m]."""
         return np.array([0.0, 0.0, 0.0, *self.values(x, mode, qp, vp)])

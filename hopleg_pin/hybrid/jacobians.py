@@ -94,6 +94,20 @@ class LegJacobians:
 
     def stance_rhs_jacobian(self, x: np.ndarray, key) -> tuple[np.ndarray, np.ndarray]:
         """(stance_rhs(x, key), d stance_rhs/dx)."""
+        return self._stance_rhs_jacobian(x, key)[:2]
+
+    def stance_rhs_torque_derivative(self, x: np.ndarray, key, dtau: np.ndarray):
+        """(stance_rhs(x, key), d stance_rhs/dx, d stance_rhs/ds (12,)) for a scalar s the
+        joint torques depend on as d tau/ds = ``dtau`` (6,, Pinocchio joint order): the
+        held law energy of hybrid/held_energy.py, whose column is
+        ``GroundController.energy_torque_column``."""
+        f, J, ders = self._stance_rhs_jacobian(x, key)
+        cs = self.system.contact_set_of(key)
+        col = np.zeros(NX)
+        col[NQ:] = cs.tinv.dot(ders[2].dot(dtau))
+        return f, J, col
+
+    def _stance_rhs_jacobian(self, x: np.ndarray, key):
         cs, acc, ders = self._stance_core(x, key)
         B = np.concatenate(ders[:3], axis=1)
         J0 = self._J_stance.get(cs.names)
@@ -108,21 +122,27 @@ class LegJacobians:
         for i in cs.pinned:
             f[i] = 0.0
         f[NQ:] = cs.tinv.dot(acc)
-        return f, J
+        return f, J, ders
 
     def stance_jacobian(self, x: np.ndarray, key) -> np.ndarray:
         """d stance_rhs / dx (12 x 12)."""
         return self.stance_rhs_jacobian(x, key)[1]
 
-    def liftoff_gradient(self, x: np.ndarray, key, k: int = 0) -> np.ndarray:
-        """d F_n / dx (12,) of the k-th active contact's normal force in stance ``key``."""
+    def liftoff_gradient(self, x: np.ndarray, key, k: int = 0,
+                         dtau: np.ndarray | None = None) -> np.ndarray:
+        """d F_n / dx (12,) of the k-th active contact's normal force in stance ``key``;
+        with ``dtau`` (d tau/ds, see :meth:`stance_rhs_torque_derivative`) d F_n / ds is
+        appended (13,)."""
         cs, _, (_, _, _, dl_dq, dl_dv, dl_dtau) = self._stance_core(x, key)
         c = cs.contacts[k]
         b = self._B[0]
         b[:NQ] = c.normal_row(dl_dq, k)
         b[NQ:NX] = c.normal_row(dl_dv, k)
         b[NX:] = c.normal_row(dl_dtau, k)
-        return b.dot(self._R)
+        g = b.dot(self._R)
+        if dtau is None:
+            return g
+        return np.append(g, b[NX:].dot(dtau))
 
     # ------------------------------------------------------------------ impact
     def impact_jacobian(self, x: np.ndarray, names: tuple[str, ...] | None = None) -> np.ndarray:

@@ -32,7 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..body.contact import PRIMARY, TIPTOE_FRAME, ContactPoint, ContactSet
-from ..body.coords import DTH12, DTH23, NQ, T_INV, TH12, TH23, state_to_pin
+from ..body.coords import DTH12, DTH23, NQ, NX, T_INV, TH12, TH23, state_to_pin
 from ..body.energy import Energy
 from ..body.foot import contact_points
 from ..body.ground import PlaneGround
@@ -116,6 +116,14 @@ class LegHybridSystem:
         mu = p.contact.friction
         self.slip = SlipModel(self, mu) if math.isfinite(mu) else None
 
+    #: the length of the state the engine integrates: x itself (a hold reading of the law's
+    #: E adds the held value, hybrid/held_energy.py)
+    state_dim = NX
+
+    def engine_state(self, x: np.ndarray) -> np.ndarray:
+        """The engine's state for the leg's state x (here x itself)."""
+        return np.asarray(x, dtype=float)
+
     # ---------------------------------------------------------------- assembly
     def contact_set(self, names: tuple[str, ...]) -> ContactSet:
         """The :class:`ContactSet` of the active contacts ``names`` (cached)."""
@@ -180,7 +188,8 @@ class LegHybridSystem:
         lim = self.limits
         if key == FLIGHT:
             return _Mode(key, self.flight_rhs, self._flight_transitions, lim.max_flight_time,
-                         RunStatus.NO_TOUCHDOWN, rhs_jac_fn=self.jacobians.flight_rhs_jacobian)
+                         RunStatus.NO_TOUCHDOWN, rhs_jac_fn=self.jacobians.flight_rhs_jacobian,
+                         analytic=True)
         if not is_stance(key):
             raise KeyError(f"unknown mode {key!r}")
         if is_sliding(key):
@@ -234,7 +243,8 @@ class LegHybridSystem:
         else:
             both = partial(self.jacobians.stance_rhs_jacobian, key=key)
         return _Mode(key, partial(self._stance_rhs, key=key), tuple(trs),
-                     lim.max_stance_time, RunStatus.NO_LIFTOFF, rhs_jac_fn=both)
+                     lim.max_stance_time, RunStatus.NO_LIFTOFF, rhs_jac_fn=both,
+                     analytic=analytic)
 
     def _released(self, x, key, j, k) -> Hashable:
         s12, s23 = stance_signs(key)
@@ -451,8 +461,11 @@ class _Mode:
     themselves (no wrapper call in the integrator's inner loop)."""
 
     def __init__(self, key: Hashable, rhs, transitions: Sequence[Transition],
-                 max_duration: float, timeout_status: RunStatus, rhs_jac_fn=None):
+                 max_duration: float, timeout_status: RunStatus, rhs_jac_fn=None,
+                 analytic: bool = False):
         self.key = key
+        #: the Jacobian is the analytic chain rule of hybrid/jacobians.py (not differences)
+        self.analytic = analytic
         self.rhs = rhs
         self.transitions = transitions
         self.max_duration = max_duration

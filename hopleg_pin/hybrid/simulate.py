@@ -14,12 +14,13 @@ from typing import Callable
 
 import numpy as np
 
-from ..body.coords import GAMMA_Q, NQ, XA, ZA
+from ..body.coords import GAMMA_Q, NQ, NX, XA, ZA
 from ..body.impact import cmske, friction_needed
 from ..body.leg import Leg, load_leg
 from ..errors import InputError
 from ..params import Params
 from .engine import EventRecord, HybridRun, RunStatus, run_hybrid
+from .held_energy import leg_system
 from .leg_system import FLIGHT, LegHybridSystem, is_stance
 
 __all__ = ["default_touchdown_state", "simulate", "SimulationResult", "Trajectory", "Hop",
@@ -143,14 +144,14 @@ def simulate(config: Params | Leg | str | Path | None = None, *, case: str | Non
     paper); ``case`` applies a named case (A, B, C); ``progress(done, hops)`` is called at
     every touchdown."""
     leg = _leg(config, case)
-    system = LegHybridSystem(leg)
+    system = leg_system(leg)
     x0 = default_touchdown_state(leg) if x0 is None else np.asarray(x0, dtype=float)
     if x0.shape != (12,) or not np.all(np.isfinite(x0)):
         raise InputError(f"x0: got shape {x0.shape}; allowed: 12 finite numbers [q, v]")
     if abs(x0[ZA]) > 1e-9:
         raise InputError(f"x0: zA = {x0[ZA]} m; allowed: a touchdown state with zA = 0")
     lim = leg.params.limits
-    x_plus = system.impact(x0)
+    x_plus = system.impact(system.engine_state(x0))
     key = system.stance_after_impact(x0)
     first = EventRecord("touchdown", 0.0, FLIGHT, key, x0.copy(), x_plus)
     count = [0]
@@ -200,15 +201,18 @@ def _trajectory(system: LegHybridSystem, run: HybridRun, dt: float) -> Trajector
     for arc in run.arcs:
         grid = np.arange(arc.t_start, arc.t_end, dt)
         times = np.unique(np.concatenate([grid, arc.t]))
-        X = arc.sample(times, 12)
+        # the engine's whole state (a held law energy is the 13th number: the contact
+        # force depends on it); the trajectory keeps the leg's 12
+        X = arc.sample(times, system.state_dim)
         stance = is_stance(arc.mode)
         for ti, xi in zip(times, X):
             ts.append(ti)
             xs.append(xi)
             ph.append("stance" if stance else "flight")
             Fs.append(system.contact_force(xi, arc.mode) if stance else (np.nan, np.nan))
-    X = np.array(xs).reshape(-1, 12)
+    X = np.array(xs).reshape(-1, system.state_dim)
     E = np.array([system.energy(x) for x in X])
+    X = X[:, :NX]
     return Trajectory(np.array(ts), X[:, :6], X[:, 6:], np.array(ph, dtype="<U6"), E,
                       np.array(Fs, dtype=float).reshape(-1, 2),
                       [(e.t, e.name) for e in run.events])
@@ -225,7 +229,7 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
         if not lo:
             continue
         t_lo = lo[0].t
-        x = e0.x_minus
+        x = e0.x_minus[:NX]
         q, v = x[:NQ], x[NQ:]
         H = leg.mass_matrix(q)
         gnd = system.ground
@@ -291,7 +295,7 @@ def _hops(system: LegHybridSystem, run: HybridRun, traj: Trajectory) -> list[Hop
                     "heel" in e.mode_after[3])))),
             heel_time=float(sum(a.t_end - a.t_start for a in heel)),
             heel_impact_loss=float(sum(
-                leg.kinetic_energy(e.x_minus[:6], e.x_minus[6:]) -
-                leg.kinetic_energy(e.x_plus[:6], e.x_plus[6:]) for e in run.events
+                leg.kinetic_energy(e.x_minus[:6], e.x_minus[6:NX]) -
+                leg.kinetic_energy(e.x_plus[:6], e.x_plus[6:NX]) for e in run.events
                 if e.name == "touchdown_heel" and e0.t < e.t < e1.t))))
     return out

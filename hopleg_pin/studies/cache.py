@@ -29,7 +29,8 @@ def cache_path() -> Path:
 _ADDED_LATER = {("readings", "pi_a_wheel_spin"): True, ("ground", "slope_deg"): 0.0,
                 ("contact", "friction"): float("inf"), ("contact", "heel"): False,
                 ("contact", "heel_offset"): 0.0,
-                ("readings", "law_kinetic_energy"): "T", ("readings", "stance_dampers"): False}
+                ("readings", "law_kinetic_energy"): "T", ("readings", "stance_dampers"): False,
+                ("readings", "law_energy_hold"): "none"}
 
 
 def params_digest(p: Params) -> str:

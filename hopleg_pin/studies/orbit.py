@@ -35,7 +35,7 @@ from ..body.coords import (DTH1, DTH12, DTH23, DTHR, DXA, DZA, NX, TH1, TH12, TH
                            ZA)
 from ..body.leg import Leg
 from ..hybrid.engine import HybridRun, RunStatus, central_differences, run_hybrid
-from ..hybrid.leg_system import LegHybridSystem
+from ..hybrid.held_energy import leg_system
 from ..hybrid.simulate import Hop, hops_of_run
 from ..params import Params
 
@@ -68,7 +68,8 @@ class OrbitProblem:
         leg = params if isinstance(params, Leg) else Leg(params)
         self.leg = leg
         self.params = leg.params
-        self.system = LegHybridSystem(leg)
+        # the 12-state leg, or with a held law energy the 13-state [x, E_h]
+        self.system = leg_system(leg)
         lim = self.params.limits
         self.rtol, self.atol = lim.rtol, lim.atol
         self.t_max = lim.max_flight_time + lim.max_stance_time
@@ -79,6 +80,7 @@ class OrbitProblem:
         """From the pre-impact state x0: impact, stance, flight, up to the next touchdown
         (stopped there with the impact not yet applied to the returned x_minus)."""
         s = self.system
+        x0 = s.engine_state(x0)
         x_plus = s.impact(x0)
         key = s.stance_after_impact(x0)
         return run_hybrid(s, key, x_plus, stop=lambda e: e.name == "touchdown",
@@ -109,11 +111,11 @@ class OrbitProblem:
 
     def monodromy(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, HybridRun]:
         """(M full 12x12 over one period, DP the 10x10 section-map Jacobian, the run)."""
-        x0 = state_of(u)
+        s = self.system
+        x0 = s.engine_state(state_of(u))
         run = self.period(x0, variational=True)
         if not self._ok(run):
             raise SimulationFailed(f"{run.status.value}: {run.message}")
-        s = self.system
         G0 = self.impact_jacobian(x0)
         x0p = s.impact(x0)
         key = s.stance_after_impact(x0)
@@ -152,10 +154,13 @@ class OrbitProblem:
 
     def floquet(self, M: np.ndarray, x0: np.ndarray) -> FloquetResult:
         # the symmetry: translation along the ground (flat: e_xA)
-        t = self.system.ground.tangent
-        sym = t[0] * E_XA + t[1] * E_ZA
-        return floquet(M, (("time shift", self.system.flight_rhs(x0)), ("symmetry", sym)),
-                       n_zero=3, tol=1e-5, angle_tol=1e-3, zero_tol=1e-7)
+        s = self.system
+        t = s.ground.tangent
+        sym = np.zeros(s.state_dim)
+        sym[:NX] = t[0] * E_XA + t[1] * E_ZA
+        # three zeros of the impact; a held E_h adds one (the impact resets it)
+        return floquet(M, (("time shift", s.flight_rhs(s.engine_state(x0))), ("symmetry", sym)),
+                       n_zero=3 + s.state_dim - NX, tol=1e-5, angle_tol=1e-3, zero_tol=1e-7)
 
 
 def orbit_indicators(h: Hop) -> dict:
