@@ -48,13 +48,24 @@ READINGS = {
     # the two switches that each move case A toward the paper's t_F/t_per and z_B, together
     "extension_only + hip": {"readings.energy_law": "extension_only",
                              "readings.stance_wheel_angle": "hip"},
-    # issue 13: the energy bookkeeping (E0 above standing, E frozen at touchdown or at
-    # mid-stance and E without the wheel's spin were simulated only:
-    # scripts/explore_energy_readings.py)
+    # issue 13: the energy bookkeeping (E0 above standing and E without the wheel's spin
+    # were simulated only: scripts/explore_energy_readings.py)
     "law_kinetic_energy = 2T": {"readings.law_kinetic_energy": "2T"},
     "2T + hip": {"readings.law_kinetic_energy": "2T", "readings.stance_wheel_angle": "hip"},
     # the flight dampers (3)-(4) also in the ground phase ("active spring-damper system")
     "stance_dampers = true": {"readings.stance_dampers": True},
+    # the law's E held in stance (measured right after the impact, or at the CoM's lowest
+    # point), a 13th state (hybrid/held_energy.py); alone and with the best two switches
+    "law_energy_hold = touchdown": {"readings.law_energy_hold": "touchdown"},
+    "law_energy_hold = midstance": {"readings.law_energy_hold": "midstance"},
+    "touchdown + hip": {"readings.law_energy_hold": "touchdown",
+                        "readings.stance_wheel_angle": "hip"},
+    "midstance + hip": {"readings.law_energy_hold": "midstance",
+                        "readings.stance_wheel_angle": "hip"},
+    "touchdown + 2T": {"readings.law_energy_hold": "touchdown",
+                       "readings.law_kinetic_energy": "2T"},
+    "midstance + 2T": {"readings.law_energy_hold": "midstance",
+                       "readings.law_kinetic_energy": "2T"},
 }
 ROUTES = {"simulate": SIM_ROUTE, "ppi": PPI_ROUTE}
 
@@ -163,7 +174,9 @@ def command_for(reading: str) -> str:
 
 
 #: simulated hypotheses (scripts/explore_energy_readings.py) that became scored readings
-SCORED_AS = {"E=2T+U": "law_kinetic_energy = 2T", "stance_dampers": "stance_dampers = true"}
+SCORED_AS = {"E=2T+U": "law_kinetic_energy = 2T", "stance_dampers": "stance_dampers = true",
+             "E_frozen_td+": "law_energy_hold = touchdown",
+             "E_frozen_mid": "law_energy_hold = midstance"}
 
 
 def summary_table(results: dict, simulated: dict | None = None) -> str:
