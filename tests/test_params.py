@@ -79,7 +79,8 @@ def test_swap_spring_stiffness_reading(tmp_path):
 
 @pytest.mark.parametrize("line, field, before", [
     ('law_kinetic_energy = "T"\n', "law_kinetic_energy", "T"),
-    ("stance_dampers = false", "stance_dampers", False)])
+    ("stance_dampers = false", "stance_dampers", False),
+    ('law_energy_hold = "none"', "law_energy_hold", "none")])
 def test_reading_added_later_defaults_to_the_earlier_behaviour(tmp_path, line, field, before):
     """A file written before a reading existed (the line left out) loads with the value
     that reproduces the model before it, and the orbit-cache digest is unchanged."""
@@ -90,6 +91,13 @@ def test_reading_added_later_defaults_to_the_earlier_behaviour(tmp_path, line, f
     p = load_params(write(tmp_path, text[:start] + text[end:]))
     assert getattr(p.readings, field) == before
     assert params_digest(p) == params_digest(load_params())
+
+
+def test_law_energy_hold_reading(tmp_path):
+    p = load_edit(tmp_path, 'law_energy_hold = "none"', 'law_energy_hold = "midstance"')
+    assert p.readings.law_energy_hold == "midstance"
+    reject(tmp_path, 'law_energy_hold = "none"', 'law_energy_hold = "apex"',
+           "readings.law_energy_hold", "apex", "none", "touchdown", "midstance")
 
 
 def test_stance_dampers_reading(tmp_path):
