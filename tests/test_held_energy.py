@@ -55,6 +55,24 @@ def test_default_reading_keeps_the_12_state_system():
     s = leg_system(load_leg(load_params()))
     assert type(s) is LegHybridSystem and s.state_dim == NX
     assert isinstance(leg_system(load_leg(_params("touchdown"))), HeldEnergySystem)
+    # the 12-state system cannot hold E: it says so instead of reading the live E
+    with pytest.raises(ValueError, match="law_energy_hold.*leg_system"):
+        LegHybridSystem(load_leg(_params("midstance")))
+
+
+def test_positive_work_uses_the_held_law(period):
+    """The actuator work of the costs (studies/costs.py) evaluates the ground law with E_h:
+    it equals the work of the torques -P_E (E_h - E0) s, +M_D computed here."""
+    from hopleg_pin.studies.costs import control_torques, positive_work
+    _, prob, _, run = period
+    s = prob.system
+    arc = next(a for a in run.arcs if is_stance(a.mode) and a.mode[1] and a.mode[2])
+    y = arc.x[len(arc.x) // 2]
+    tau = control_torques(s, y, arc.mode)
+    a = -s.leg.params.control.PE * (y[EH] - s.leg.params.control.E0)
+    assert tau[3] == pytest.approx(a * arc.mode[1], rel=1e-12)
+    assert tau[4] == pytest.approx(a * arc.mode[2], rel=1e-12)
+    assert positive_work(s, run) > 0.0
 
 
 def test_held_value_is_constant_and_measured_after_the_impact(period):

@@ -190,6 +190,10 @@ class HeldEnergySystem:
     def normal_force(self, y: np.ndarray, key: Hashable, k: int = 0) -> float:
         return self.inner.normal_force(self._x(y), key, k)
 
+    def control_torques(self, y: np.ndarray, mode: Hashable) -> np.ndarray:
+        """The control torques of (3)-(9) at y in ``mode`` (the ground law with E_h)."""
+        return self.inner.control_torques(self._x(y), mode)
+
     def held_energy(self, y: np.ndarray) -> float:
         """E_h of an engine state [J]."""
         return float(y[EH])

@@ -84,6 +84,11 @@ class LegHybridSystem:
         self.energy_model = Energy(self.model, self.data, self.springs,
                                    p.readings.energy_includes_springs, self.ground)
         # the E the ground law (7)-(8) regulates: E itself, or 2 T + U by the reading
+        if p.readings.law_energy_hold != "none" and ground_law is None:
+            raise ValueError(f"readings.law_energy_hold: {p.readings.law_energy_hold!r} holds "
+                             f"the law's E as a 13th state; LegHybridSystem is the 12-state "
+                             f"system (allowed here: 'none'); build the leg's system with "
+                             f"hopleg_pin.hybrid.held_energy.leg_system(leg)")
         self.law_energy = self.energy_model if p.readings.law_kinetic_energy == "T" else \
             Energy(self.model, self.data, self.springs, p.readings.energy_includes_springs,
                    self.ground, kinetic_factor=2.0)
@@ -268,6 +273,12 @@ class LegHybridSystem:
         xl = x.tolist()
         tau = self._joint_torques(self.flight_controller.values(x, FLIGHT, qp, vp, xl), xl)
         return np.concatenate((x[NQ:], T_INV.dot(pin.aba(self.model, self.data, qp, vp, tau))))
+
+    def control_torques(self, x: np.ndarray, mode: Hashable) -> np.ndarray:
+        """The control torques of (3)-(9) at x in ``mode`` (the flight or the ground
+        controller, without the springs), Pinocchio joint order [N m]."""
+        ctrl = self.flight_controller if mode == FLIGHT else self.ground_controller
+        return ctrl.torques(x, mode)
 
     def flight_signals(self, x: np.ndarray) -> tuple[float, float, float]:
         """(x_G, x_G', Pi_A) as the flight hip law measures them."""

@@ -45,7 +45,7 @@ import numpy as np
 from ..body.leg import T_PIN
 from ..errors import InputError
 from ..hybrid.engine import HybridRun
-from ..hybrid.leg_system import FLIGHT, LegHybridSystem
+from ..hybrid.leg_system import LegHybridSystem
 
 __all__ = ["Term", "Cost", "Constraint", "CostBound", "parse_cost", "parse_constraints", "control_torques",
            "positive_work", "cost_of_transport", "ALIASES", "TERM_DOCS"]
@@ -75,8 +75,7 @@ def control_torques(system: LegHybridSystem, x: np.ndarray, mode: Hashable) -> n
     """The control torques of (3)-(9) at x in ``mode``, Pinocchio joint order [N m]: the
     hybrid system's flight or ground controller (``torques(x, mode)``), without the springs.
     The one place where the costs meet the controllers."""
-    ctrl = system.flight_controller if mode == FLIGHT else system.ground_controller
-    return np.asarray(ctrl.torques(x, mode), dtype=float)
+    return np.asarray(system.control_torques(x, mode), dtype=float)
 
 
 def positive_work(system: LegHybridSystem, run: HybridRun, dt: float = 1e-3) -> float:
@@ -88,11 +87,12 @@ def positive_work(system: LegHybridSystem, run: HybridRun, dt: float = 1e-3) -> 
         if arc.t_end <= arc.t_start:
             continue
         times = np.unique(np.concatenate([np.arange(arc.t_start, arc.t_end, dt), arc.t]))
-        X = arc.sample(times, 12)
+        # the engine's whole state: a held law energy (13th number) sets the ground torques
+        X = arc.sample(times, system.state_dim)
         power = np.empty(len(times))
         for i, x in enumerate(X):
             tau = control_torques(system, x, arc.mode)
-            w = T_PIN @ x[6:]
+            w = T_PIN @ x[6:12]
             power[i] = np.maximum(tau * w, 0.0).sum()
         total += float(np.trapezoid(power, times))
     return total
