@@ -18,8 +18,11 @@ unchanged):
 - ``E=2T+U``: E_law = 2 T + U (the kinetic energy without its 1/2);
 - ``E0_above_standing``: E_law = E - U_s (E0 the energy above standing still);
 - ``E_frozen_td+``/``E_frozen_td-``: E_law = E just after / before the touchdown impact,
-  held for the whole stance;
-- ``E_frozen_mid``: E_law = E until mid-stance (the CoM's lowest point, z_G' crossing from
+  held for the whole stance (``E_frozen_td+`` is now the exact reading
+  ``readings.law_energy_hold = touchdown``, a 13th state with its monodromy:
+  hybrid/held_energy.py; this hack stays for comparison);
+- ``E_frozen_mid`` (the exact reading ``law_energy_hold = midstance`` differs: it holds
+  the touchdown value before mid-stance): E_law = E until mid-stance (the CoM's lowest point, z_G' crossing from
   negative to positive), then held at that value for the rest of the stance. Located on the
   integrator's stage evaluations (the first evaluation in the stance with z_G' >= 0), not
   by an event: the freezing instant is off by at most one step (~0.1-0.5 ms of a ~170 ms
