@@ -32,7 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..body.contact import PRIMARY, TIPTOE_FRAME, ContactPoint, ContactSet
-from ..body.coords import DTH12, DTH23, NQ, T_INV, TH12, TH23, state_to_pin
+from ..body.coords import DTH12, DTH23, NQ, NX, T_INV, TH12, TH23, state_to_pin
 from ..body.energy import Energy
 from ..body.foot import contact_points
 from ..body.ground import PlaneGround
@@ -84,6 +84,11 @@ class LegHybridSystem:
         self.energy_model = Energy(self.model, self.data, self.springs,
                                    p.readings.energy_includes_springs, self.ground)
         # the E the ground law (7)-(8) regulates: E itself, or 2 T + U by the reading
+        if p.readings.law_energy_hold != "none" and ground_law is None:
+            raise ValueError(f"readings.law_energy_hold: {p.readings.law_energy_hold!r} holds "
+                             f"the law's E as a 13th state; LegHybridSystem is the 12-state "
+                             f"system (allowed here: 'none'); build the leg's system with "
+                             f"hopleg_pin.hybrid.held_energy.leg_system(leg)")
         self.law_energy = self.energy_model if p.readings.law_kinetic_energy == "T" else \
             Energy(self.model, self.data, self.springs, p.readings.energy_includes_springs,
                    self.ground, kinetic_factor=2.0)
@@ -115,6 +120,14 @@ class LegHybridSystem:
         #: the tiptoe's slip on a ground of finite friction (hybrid/slip.py); None: it sticks
         mu = p.contact.friction
         self.slip = SlipModel(self, mu) if math.isfinite(mu) else None
+
+    #: the length of the state the engine integrates: x itself (a hold reading of the law's
+    #: E adds the held value, hybrid/held_energy.py)
+    state_dim = NX
+
+    def engine_state(self, x: np.ndarray) -> np.ndarray:
+        """The engine's state for the leg's state x (here x itself)."""
+        return np.asarray(x, dtype=float)
 
     # ---------------------------------------------------------------- assembly
     def contact_set(self, names: tuple[str, ...]) -> ContactSet:
@@ -180,7 +193,8 @@ class LegHybridSystem:
         lim = self.limits
         if key == FLIGHT:
             return _Mode(key, self.flight_rhs, self._flight_transitions, lim.max_flight_time,
-                         RunStatus.NO_TOUCHDOWN, rhs_jac_fn=self.jacobians.flight_rhs_jacobian)
+                         RunStatus.NO_TOUCHDOWN, rhs_jac_fn=self.jacobians.flight_rhs_jacobian,
+                         analytic=True)
         if not is_stance(key):
             raise KeyError(f"unknown mode {key!r}")
         if is_sliding(key):
@@ -234,7 +248,8 @@ class LegHybridSystem:
         else:
             both = partial(self.jacobians.stance_rhs_jacobian, key=key)
         return _Mode(key, partial(self._stance_rhs, key=key), tuple(trs),
-                     lim.max_stance_time, RunStatus.NO_LIFTOFF, rhs_jac_fn=both)
+                     lim.max_stance_time, RunStatus.NO_LIFTOFF, rhs_jac_fn=both,
+                     analytic=analytic)
 
     def _released(self, x, key, j, k) -> Hashable:
         s12, s23 = stance_signs(key)
@@ -258,6 +273,12 @@ class LegHybridSystem:
         xl = x.tolist()
         tau = self._joint_torques(self.flight_controller.values(x, FLIGHT, qp, vp, xl), xl)
         return np.concatenate((x[NQ:], T_INV.dot(pin.aba(self.model, self.data, qp, vp, tau))))
+
+    def control_torques(self, x: np.ndarray, mode: Hashable) -> np.ndarray:
+        """The control torques of (3)-(9) at x in ``mode`` (the flight or the ground
+        controller, without the springs), Pinocchio joint order [N m]."""
+        ctrl = self.flight_controller if mode == FLIGHT else self.ground_controller
+        return ctrl.torques(x, mode)
 
     def flight_signals(self, x: np.ndarray) -> tuple[float, float, float]:
         """(x_G, x_G', Pi_A) as the flight hip law measures them."""
@@ -451,8 +472,11 @@ class _Mode:
     themselves (no wrapper call in the integrator's inner loop)."""
 
     def __init__(self, key: Hashable, rhs, transitions: Sequence[Transition],
-                 max_duration: float, timeout_status: RunStatus, rhs_jac_fn=None):
+                 max_duration: float, timeout_status: RunStatus, rhs_jac_fn=None,
+                 analytic: bool = False):
         self.key = key
+        #: the Jacobian is the analytic chain rule of hybrid/jacobians.py (not differences)
+        self.analytic = analytic
         self.rhs = rhs
         self.transitions = transitions
         self.max_duration = max_duration
