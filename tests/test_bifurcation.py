@@ -250,3 +250,26 @@ def test_a_walk_that_crawls_between_two_targets_ends_after_max_extra_points():
     assert extra == [PointKind.EXTRA] * 5 and len(capped.points) < len(free.points)
     # the same walk up to where it stopped
     assert [q.p for q in capped.points] == [q.p for q in free.points[:len(capped.points)]]
+
+
+def test_a_map_locates_only_the_event_changes_across_which_the_stability_differs():
+    """event_changes="stability": the event change inside a stable stretch (both ends with
+    multiplier 1/2) is not located; with one end unstable it is (and the stability change)."""
+    def F(u, p):
+        return (np.array([0.5 * (u[0] + math.sin(p)) - u[0]]), np.array([[-0.5]]))
+
+    def hook(u, p):
+        return PointInfo((0.5 + 0j,), ("a",) if u[0] < 0.6 else ("b",))
+
+    a = BranchPoint(0.3, np.array([math.sin(0.3)]), 0.5, ("a",), 1.0, (0.5 + 0j,))
+    b = BranchPoint(0.9, np.array([math.sin(0.9)]), 0.5, ("b",), 1.0, (0.5 + 0j,))
+    assert locate_bifurcations([a, b], BranchSolver(F, hook=hook),
+                               event_changes="stability") == ()
+    (every,) = locate_bifurcations([a, b], BranchSolver(F, hook=hook))
+    assert every.type is BifurcationType.EVENT_CHANGE
+    b_unstable = BranchPoint(0.9, b.u, 1.5, ("b",), 1.0, (1.5 + 0j,))
+    types = {x.type for x in locate_bifurcations([a, b_unstable], BranchSolver(F, hook=hook),
+                                                  event_changes="stability")}
+    assert BifurcationType.EVENT_CHANGE in types
+    with pytest.raises(ValueError, match="event_changes"):
+        locate_bifurcations([a, b], BranchSolver(F, hook=hook), event_changes="some")

@@ -186,18 +186,28 @@ def _locate_root(chord: _Chord, g, ga: float, gb: float, tol_p: float):
         return None, False
 
 
+#: which event changes :func:`locate_bifurcations` locates
+EVENT_CHANGES = ("all", "stability")
+
+
 def locate_bifurcations(points: Sequence[BranchPoint], solver: BranchSolver, *,
-                        tol_p: float = 1e-6) -> tuple[Bifurcation, ...]:
+                        tol_p: float = 1e-6,
+                        event_changes: str = "all") -> tuple[Bifurcation, ...]:
     """Every stability change, branch fold and event change between consecutive
     ``points`` (in the order of the walk), located on the branch with ``solver`` (whose hook
-    returns :class:`PointInfo`)."""
+    returns :class:`PointInfo`). ``event_changes = "stability"``: only the event changes
+    across which the stability differs (a stability map's boundaries); the others (inside a
+    stable or an unstable stretch) cost most of the location and change no stable range."""
+    if event_changes not in EVENT_CHANGES:
+        raise ValueError(f"event_changes: {event_changes!r}; allowed: {EVENT_CHANGES}")
     out: list[Bifurcation] = []
     walk = [i for i, q in enumerate(points) if q.dp_ds is not None]
     for a, b in zip(points, points[1:]):
         fa, fb = a.spectral_radius - 1.0, b.spectral_radius - 1.0
         if fa * fb < 0.0:
             out.append(_stability_change(solver, a, b, fa, fb, tol_p))
-        if a.signature and b.signature and a.signature != b.signature:
+        if a.signature and b.signature and a.signature != b.signature and (
+                event_changes == "all" or (fa < 0.0) != (fb < 0.0)):
             out.append(_event_change(solver, a, b, tol_p))
     for i, j in zip(walk, walk[1:]):
         a, b = points[i], points[j]

@@ -109,16 +109,17 @@ class SweepTask:
     store: str | None = None        # the directory of its PointStore (None: none)
     direction: str | None = None    # "up", "down" or None (both)
     log: bool = False               # print the sweep's messages to the worker's stderr
+    event_changes: str = "all"      # which event changes it locates (locate_bifurcations)
 
     @classmethod
     def make(cls, name: str, params: Params, path: str, lo: float, hi: float, step: float,
              guess, *, store: Path | str | None = None, direction: str | None = None,
-             log: bool = False) -> "SweepTask":
+             log: bool = False, event_changes: str = "all") -> "SweepTask":
         if direction not in (None, *DIRECTIONS):
             raise ValueError(f"direction: {direction!r}; allowed: up, down or None")
         return cls(name, _pack(params), path, float(lo), float(hi), float(step),
                    tuple(float(x) for x in guess), None if store is None else str(store),
-                   direction, log)
+                   direction, log, event_changes)
 
     @property
     def params(self) -> Params:
@@ -171,6 +172,8 @@ def run_task(task: SweepTask, say: Callable[[str], None] | None = None) -> TaskR
     kw = {}
     if task.direction is not None and _SWEEP_HAS_DIRECTIONS:
         kw["directions"] = (task.direction,)
+    if task.event_changes != "all":
+        kw["event_changes"] = task.event_changes
     res = sweep(p, task.path, lo, hi, task.step, task.guess, store=task.point_store(),
                 progress=say, **kw)
     return TaskRecord(task.name, res, time.perf_counter() - t0,
@@ -471,10 +474,12 @@ def run_tasks(runner, tasks: Sequence[SweepTask], poller: _Poller | None = None,
 
 # ------------------------------------------------------------------------ a sweep as tasks
 def direction_tasks(name: str, params: Params, path: str, lo: float, hi: float, step: float,
-                    guess, root: Path | None, log: bool = False) -> list[SweepTask]:
+                    guess, root: Path | None, log: bool = False,
+                    event_changes: str = "all") -> list[SweepTask]:
     """The two direction tasks of a sweep stored in ``root`` (sub-stores up/ and down/)."""
     return [SweepTask.make(f"{name}/{d}", params, path, lo, hi, step, guess,
-                           store=None if root is None else Path(root) / d, direction=d, log=log)
+                           store=None if root is None else Path(root) / d, direction=d, log=log,
+                           event_changes=event_changes)
             for d in DIRECTIONS]
 
 
@@ -533,6 +538,7 @@ class SweepSpec:
     step: float
     guess: tuple
     root: Path | None = None
+    event_changes: str = "all"      # which event changes its walks locate
 
 
 def _from_results(spec: SweepSpec, recs: dict) -> SweepResult:
@@ -563,7 +569,7 @@ def sweeps_as_tasks(runner, specs: Sequence[SweepSpec], poller: _Poller,
     tasks, of, groups, stores = [], {}, {}, {}
     for spec in specs:
         ts = direction_tasks(spec.name, spec.params, spec.path, spec.lo, spec.hi, spec.step,
-                             spec.guess, spec.root)
+                             spec.guess, spec.root, event_changes=spec.event_changes)
         tasks += ts
         of.update({t.name: (spec, t) for t in ts})
         if spec.root is not None:
@@ -599,10 +605,11 @@ def sweeps_as_tasks(runner, specs: Sequence[SweepSpec], poller: _Poller,
 
 
 def _sweep_in(runner, params, path, lo, hi, step, guess, root: Path | None, name: str,
-              poller: _Poller) -> SweepResult:
+              poller: _Poller, event_changes: str = "all") -> SweepResult:
     """One sweep as its two direction tasks, stored in ``root`` (None: kept in memory)."""
     spec = SweepSpec(name, params, path, float(lo), float(hi), float(step),
-                     tuple(float(x) for x in guess), None if root is None else Path(root))
+                     tuple(float(x) for x in guess), None if root is None else Path(root),
+                     event_changes)
     return sweeps_as_tasks(runner, [spec], poller)[0]
 
 

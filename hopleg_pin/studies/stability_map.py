@@ -93,14 +93,18 @@ def stability_map(params: Params, x_path: str, x_grid: tuple[float, float, float
         n_x = _grid_points(params, x_path, x_grid)
         poller.stage, poller.extra_total = "spine", n_x * n_y
         say(f"map: spine in {x_path} ({runner.description})")
+        # a map's answer is its stable ranges: its walks locate the stability changes, the
+        # folds and only the event changes across which the stability differs
         spine = _sweep_in(runner, params, x_path, *x_grid, guess,
-                          None if root is None else root / "spine", "spine", poller)
+                          None if root is None else root / "spine", "spine", poller,
+                          event_changes="stability")
         specs = []
         for k, pt in enumerate(spine.grid_points):
             p = replace_path(params, x_path, pt.value)
             specs.append(SweepSpec(f"col_{k:03d}", p, y_path, *map(float, y_grid),
                                    tuple(pt.touchdown_state),
-                                   None if root is None else root / f"col_{k:03d}"))
+                                   None if root is None else root / f"col_{k:03d}",
+                                   event_changes="stability"))
         poller.stage = "columns"
         poller.extra_total = 0 if root is not None else len(specs) * n_y
         say(f"map: {len(specs)} columns in {y_path}, each as its two directions")

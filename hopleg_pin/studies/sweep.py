@@ -336,7 +336,7 @@ def sweep_direction(params: Params, path: str, lo: float, hi: float, step: float
                     start: SweepPoint, name: str, *, resume: tuple[SweepPoint, ...] = (),
                     on_point: Callable[[SweepPoint], None] | None = None,
                     progress: Callable[[str], None] | None = None,
-                    locate: bool = True) -> DirectionResult:
+                    locate: bool = True, event_changes: str = "all") -> DirectionResult:
     """Walk the branch from ``start`` (``name``: "up" or "down"; ``resume``: the points
     this direction already made, in walk order) until it leaves [lo, hi]; then locate the
     bifurcations between its consecutive points (start included)."""
@@ -377,7 +377,7 @@ def sweep_direction(params: Params, path: str, lo: float, hi: float, step: float
     bifs: tuple[Bifurcation, ...] = ()
     if locate:
         bifs = locate_bifurcations([q.branch_point() for q in (*chain, *new)],
-                                   _solver(orbit, res.p_scale))
+                                   _solver(orbit, res.p_scale), event_changes=event_changes)
         for b in bifs:
             say(f"{path}: {name}: {b.type.value} at {b.value:.7g}"
                 f"{'' if b.located else ' (not located to tolerance)'}")
@@ -386,7 +386,8 @@ def sweep_direction(params: Params, path: str, lo: float, hi: float, step: float
 
 def sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *,
           store: PointStore | None = None, directions=("up", "down"),
-          progress: Callable[[str], None] | None = None) -> SweepResult:
+          progress: Callable[[str], None] | None = None,
+          event_changes: str = "all") -> SweepResult:
     """Walk the branch of the orbit of ``params`` (``guess``: a touchdown state near it)
     over [lo, hi] of the parameter ``path`` (dotted, SI units), landing on the grid
     ``value0 + k step``; ``directions``: which walks to make ("up", "down")."""
@@ -437,7 +438,7 @@ def sweep(params: Params, path: str, lo: float, hi: float, step: float, guess, *
             walks[name] = mine
             continue
         d = sweep_direction(params, path, lo, hi, step, start, name, resume=tuple(mine),
-                            on_point=record, progress=say)
+                            on_point=record, progress=say, event_changes=event_changes)
         ends[name] = d.end
         bifs[name] = [dict(b.to_dict(), direction=name) for b in d.bifurcations]
         walks[name] = [*mine, *d.points]
