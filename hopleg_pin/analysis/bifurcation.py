@@ -270,12 +270,19 @@ def _branch_fold(solver, a, b, tol_p) -> Bifurcation:
 def _vanishing(rich: tuple[str, ...], poor: tuple[str, ...]) -> tuple[tuple[int, ...], int]:
     """The indices of the events of ``rich`` that ``poor`` lacks (aligned by difflib), and
     the power that makes their time gap linear in the parameter near the change: 2 where
-    two of them are adjacent (a pair vanishing together: a grazing, gap ~ sqrt), else 1
-    (an event crossing its neighbour)."""
+    two deleted ones are adjacent (a pair vanishing together: a grazing, gap ~ sqrt), else
+    1 (an event crossing its neighbour). A block of ``rich`` that ``poor`` replaces by fewer
+    events is a merge (e.g. a switch and the lift-off after it become one lift-off at the
+    switch): two events meeting, gap linear; a block replaced by more events is the other
+    side's merge, nothing of ``rich`` vanishes there."""
     sm = difflib.SequenceMatcher(a=rich, b=poor, autojunk=False)
-    idx = tuple(k for tag, i1, i2, _, _ in sm.get_opcodes() if tag in ("delete", "replace")
-                for k in range(i1, i2))
-    return idx, (2 if any(b - a == 1 for a, b in zip(idx, idx[1:])) else 1)
+    idx, pair = [], False
+    for tag, i1, i2, j1, j2 in sm.get_opcodes():
+        if tag == "delete" or (tag == "replace" and i2 - i1 >= j2 - j1):
+            idx.extend(range(i1, i2))
+            pair = pair or (tag == "delete" and i2 - i1 > 1) or \
+                (tag == "replace" and i2 - i1 == j2 - j1 and i2 - i1 > 1)
+    return tuple(idx), (2 if pair else 1)
 
 
 def _time_gap(times: tuple[float, ...], idx: tuple[int, ...]) -> float | None:

@@ -88,6 +88,10 @@ class Transition:
     reset: Callable[[Vector], Vector] = _identity
     reset_jacobian: Callable[[Vector], np.ndarray] | None = None  # None: identity
     status: "RunStatus | None" = None
+    #: names the event by the mode it leads to (None: the guard's name), e.g. a sgn switch
+    #: whose new mode releases a contact is that contact's lift-off; the record keeps the
+    #: guard that fired in ``EventRecord.guard`` (its h_x is the saltation's)
+    name_of: Callable[[Hashable], str] | None = None
 
 
 class Mode(Protocol):
@@ -175,6 +179,16 @@ class EventRecord:
     #: other guards of mode_before that crossed at the same instant (they fire next, at the
     #: same t, if the new mode has them; else they are only reported here)
     coincident: tuple[str, ...] = ()
+    #: the guard that fired where the event is named otherwise (``Transition.name_of``; None:
+    #: the guard is ``name``): h_x is that guard's gradient
+    guard: str | None = None
+
+    @property
+    def label(self) -> str:
+        """The event's name, with the guard that fired where it differs ('liftoff@switch_th23'):
+        what an event signature lists, so that a lift-off at a switch and one at the
+        crossing of the normal force are different events."""
+        return self.name if self.guard is None else f"{self.name}@{self.guard}"
 
 
 @dataclass
@@ -530,8 +544,9 @@ def run_hybrid(system: HybridSystem, mode_key: Hashable, x0: Vector, *, t0: floa
                                       coincident=coincident))
             return HybridRun(_failure(e), arcs, events,
                              f"{tr.guard.name} at t={t:.9g} s: {e}")
-        ev = EventRecord(tr.guard.name, t, key, new_key, x_minus, x_plus,
-                         coincident=coincident, **rec_kw)
+        name = (tr.name_of(new_key) if tr.name_of is not None else None) or tr.guard.name
+        ev = EventRecord(name, t, key, new_key, x_minus, x_plus, coincident=coincident,
+                         guard=None if name == tr.guard.name else tr.guard.name, **rec_kw)
         events.append(ev)
         x, key = x_plus, new_key
         if stop is not None and stop(ev):

@@ -268,7 +268,7 @@ class HeldEnergySystem:
                 return J
             kw = dict(reset=reset, reset_jacobian=reset_jacobian)
         return Transition(Guard(g.name, fn, g.direction, grad=grad), target=target,
-                          status=tr.status, **kw)
+                          status=tr.status, name_of=tr.name_of, **kw)
 
     def _guard_gradient(self, g: Guard, key: Hashable, inner: _Mode):
         """h_y of an inner guard with an analytic h_x: the lift-off guard's d F_n/dE_h from

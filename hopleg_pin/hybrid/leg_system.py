@@ -222,12 +222,15 @@ class LegHybridSystem:
         for c in self.contacts:
             if c.name not in names:
                 trs.append(self._touchdown(c.name, names))
+        # a switch (or a release) whose new mode would make a contact pull is its lift-off
+        name_of = partial(self._released_name, names)
         for j, (name, sj, idx) in enumerate((("th12", s12, DTH12), ("th23", s23, DTH23))):
             if sj != 0:
                 trs.append(Transition(Guard(f"switch_{name}", lambda x, i=idx: x[i], -sj,
                                             grad=_unit(idx)),
-                                      target=lambda x, jt=TH12 + j: self._after_switch(
-                                          x, key, jt)))
+                                      target=lambda x, jt=TH12 + j: self._unilateral(
+                                          x, key, self._after_switch(x, key, jt)),
+                                      name_of=name_of))
             else:
                 k = sum(1 for s_ in (s12, s23)[:j] if s_ == 0)
                 # released when the torque needed to hold it exceeds what the law can give;
@@ -235,7 +238,9 @@ class LegHybridSystem:
                 trs.append(Transition(
                     Guard(f"release_{name}", lambda x, k=k: self.friction_bound(x) - abs(
                         self._stance_solve(x, key)[2][k]), -1),
-                    target=lambda x, k=k, j=j: self._released(x, key, j, k)))
+                    target=lambda x, k=k, j=j: self._unilateral(
+                        x, key, self._released(x, key, j, k)),
+                    name_of=name_of))
         if self.slip is not None and names == self.primary:
             trs.append(self.slip.slip_transition(key) if not sliding else Transition(
                 Guard("slip", lambda x: self.slip.cone_margin(x, key), -1),
@@ -355,6 +360,49 @@ class LegHybridSystem:
             return self._key(*stuck, names)
         return self._key(-s12, s23, names) if joint == TH12 else self._key(s12, -s23, names)
 
+    def _unilateral(self, x: np.ndarray, key, new_key) -> Hashable:
+        """The mode a sgn switch (or the release of a stuck joint) leads to at x: ``new_key``,
+        unless the jump of the torques makes a unilateral contact's normal force jump across
+        zero the way the lift-off reading counts as lift-off (``push_to_pull``: from pushing,
+        F_n > 0 in ``key``, to pulling, F_n <= 0 in ``new_key``; ``any_zero``: across zero
+        either way). A crossing of the lift-off guard by a jump is a lift-off like a crossing
+        in time: the contact releases at the switch's instant, and the target is the set
+        without the released contacts (FLIGHT when none is left), as the lift-off transition's
+        is. The event keeps the switch's guard (its saltation: f- the old stance field, f+
+        the new mode's, h_x the switch's gradient) and is named the contact's lift-off
+        (:meth:`_released_name`). A pull that was already there before the switch (the
+        pulling start right after an impact, which ``push_to_pull`` keeps on the ground)
+        does not release: that is the reading's own rule, unchanged."""
+        if not (is_stance(new_key) and is_stance(key)) or is_sliding(new_key):
+            return new_key
+        names = self._names(new_key)
+        cset = self.contact_set(names)
+        F_old = F_new = None
+        released = []
+        for k, c in enumerate(cset.contacts):
+            if not c.point.unilateral:
+                continue
+            if F_new is None:
+                F_old = self.contact_forces(x, key)[:, 1]
+                F_new = self.contact_forces(x, new_key)[:, 1]
+            if _jump_lifts(F_old[k], F_new[k], self.liftoff_direction):
+                released.append(c.name)
+        if not released:
+            return new_key
+        rest = tuple(n for n in names if n not in released)
+        if not rest:
+            return FLIGHT
+        s12, s23 = stance_signs(new_key)
+        return self.settle(x, self._key(s12, s23, rest))
+
+    def _released_name(self, names: tuple[str, ...], new_key) -> str | None:
+        """The name of a switch event that leads to ``new_key`` from the stance of the
+        contacts ``names``: the lift-off event of the first contact it releases (the primary
+        one first), or None (the guard's name) when it keeps them all."""
+        after = () if new_key == FLIGHT else self._names(new_key)
+        gone = [n for n in names if n not in after]
+        return self._contact[gone[0]].point.liftoff_event if gone else None
+
     def stance_rhs(self, x: np.ndarray, s12: int, s23: int,
                    contacts: tuple[str, ...] | None = None) -> np.ndarray:
         return self._stance_rhs(x, self._key(s12, s23, contacts or self.primary))
@@ -459,6 +507,13 @@ class LegHybridSystem:
         if self._flat:
             return self.leg.com_height(x[:NQ]) - self.limits.fall_height
         return self.ground.distance(*self.leg.com(x[:NQ])) - self.limits.fall_height
+
+
+def _jump_lifts(F_old: float, F_new: float, direction: int) -> bool:
+    """Whether a jump of a contact's normal force from F_old to F_new [N] at one instant is a
+    lift-off under the reading's crossing direction (-1: push to pull, 0: either way): the
+    lift-off guard's own crossing rule (:meth:`Guard.crossed`) applied to the jump."""
+    return Guard("liftoff", float, direction).crossed(float(F_old), float(F_new))
 
 
 def _unit(i: int):

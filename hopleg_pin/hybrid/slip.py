@@ -140,13 +140,24 @@ class SlipModel:
             flipped = self.key(-s12, s23, sigma) if name == "th12" else \
                 self.key(s12, -s23, sigma)
             trs.append(Transition(Guard(f"switch_{name}", lambda x, i=idx: x[i], -sj),
-                                  target=lambda x, k=flipped: k))
+                                  target=lambda x, k=flipped: self.after_switch(x, key, k),
+                                  name_of=lambda k: "liftoff" if k == FLIGHT else None))
         trs.extend(s._fall)
 
         def both(x):
             return self.rhs(x, key), central_differences(lambda y: self.rhs(y, key), x)
         return _Mode(key, lambda x: self.rhs(x, key), tuple(trs),
                      s.limits.max_stance_time, RunStatus.NO_LIFTOFF, rhs_jac_fn=both)
+
+    def after_switch(self, x: np.ndarray, key, flipped):
+        """The mode after a sgn switch of the sliding stance ``key``: ``flipped``, or FLIGHT
+        when the torques' jump turns the normal force from pushing to pulling (by the
+        lift-off reading's rule, as in the sticking stance: LegHybridSystem._unilateral)."""
+        from .leg_system import _jump_lifts
+        if _jump_lifts(self.solve(x, key)[1], self.solve(x, flipped)[1],
+                       self.system.liftoff_direction):
+            return FLIGHT
+        return flipped
 
     def after_stick(self, x: np.ndarray, key):
         """The mode when the sliding toe's tangential velocity reaches zero: the sticking

@@ -100,7 +100,7 @@ class OrbitBranch:
         fl = prob.floquet(M, x0)
         hops, _ = hops_of_run(prob.system, run, x0)
         return PointInfo(tuple(complex(z) for z in fl.nontrivial),
-                         tuple(e.name for e in run.events),
+                         tuple(e.label for e in run.events),
                          OrbitData(x0, fl, hops[0] if hops else None),
                          tuple(float(e.t) for e in run.events))
 
