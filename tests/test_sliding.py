@@ -11,18 +11,23 @@ from hopleg_pin import load_params, simulate
 from hopleg_pin.params import replace_path
 from hopleg_pin.body.leg import Leg
 from hopleg_pin.hybrid.leg_system import LegHybridSystem, is_stance
+from hopleg_pin.studies.cache import load_cache
 
 
 @pytest.fixture(scope="module")
 def sticking_run():
-    # case A from the standing start (start="rest"; hopleg_pin.simulate starts on the
-    # orbit by default) with the wheel's spin in Pi_A: the first flight pumps E far above
-    # E0, and in the second stance the ankle sticks (before sliding was modelled this run
-    # ended there)
-    p = replace_path(load_params().case("A"), "readings.pi_a_wheel_spin", True)
-    res = simulate(p, hops=2, start="rest")
+    # case A's orbit with E0 lowered to 600 J: the stances start near E = 1000 J > E0, so
+    # the law brakes like friction and the joints stick (three stuck arcs in three hops),
+    # with the ground pushing throughout (>= 2.5 kN). (The run used before, case A from
+    # rest with the wheel's spin in Pi_A, stuck in a stance after a 42 kJ impact whose
+    # switches made the ground pull by up to 68 kN; a switch into a pulling stance is now
+    # a lift-off, tests/test_liftoff_at_switch.py, and that stance ends at once.)
+    p = replace_path(load_params().case("A"), "control.E0", 600.0)
+    res = simulate(p, hops=3, x0=np.array(load_cache()["A"]["touchdown_state"]))
     stuck = [a for a in res.run.arcs if is_stance(a.mode) and 0 in a.mode[1:]]
     assert stuck, "this run is meant to stick"
+    system = LegHybridSystem(Leg(res.params))
+    assert min(system.contact_force(x, a.mode)[1] for a in stuck for x in a.x) > 0.0
     return res, stuck
 
 
