@@ -21,6 +21,11 @@ at zero (or already across), it fires at once at the same time (a zero-length ar
 any integration. A coincident guard the new mode does not have stays listed in the record,
 so nothing is dropped silently.
 
+A transition may name its event by the mode it leads to (``Transition.name_of``): a sgn
+switch of a stance whose new mode releases the contact is recorded as that contact's
+'liftoff', with the guard that fired in ``EventRecord.guard`` (its h_x, the old mode's f-
+and the new mode's f+ make the saltation matrix, as for any event).
+
 With ``variational=True`` each arc also integrates the first variational equation
 ``Phi' = f_x Phi, Phi(t_start) = I``; the arc's ``phi`` is its state transition matrix, and
 each :class:`EventRecord` carries what a saltation matrix needs (f-, f+, g_x, h_x).

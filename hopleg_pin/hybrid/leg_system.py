@@ -14,7 +14,11 @@ Transitions, built from the tuple of contacts: each contact's touchdown (its hei
 the ground falls through 0) with the fully inelastic impact of the contacts that then hold
 (Pinocchio's ``impulseDynamics``, r_coeff = 0); each unilateral contact's lift-off when its
 normal force crosses from pushing to pulling (or any zero crossing, by reading); the sgn
-switches; falls (hip D or CoM below ``limits.fall_height``) end the run.
+switches; falls (hip D or CoM below ``limits.fall_height``) end the run. A sgn switch (or
+the release of a stuck joint) whose new stance mode would make a contact's normal force jump
+from pushing to pulling is that contact's lift-off at the switch's instant (a unilateral
+contact cannot pull; the leg is then in flight), recorded as event 'liftoff' with guard
+'switch_th..' (:meth:`LegHybridSystem._unilateral`).
 
 The right-hand sides here and their Jacobians (hybrid/jacobians.py, the chain rule through
 Pinocchio's derivatives) call the same law objects: springs, energy and Pi_A (body/), the
