@@ -189,13 +189,14 @@ def test_event_change_is_located_to_1e6_on_a_curved_branch(beyond):
     assert bif.evaluations < 120
 
 
-@pytest.mark.parametrize("kind", ["grazing_pair", "switch_meets_liftoff"])
+@pytest.mark.parametrize("kind", ["grazing_pair", "switch_meets_liftoff", "switch_becomes_liftoff"])
 def test_event_change_with_event_times_is_located_in_far_fewer_solves(kind):
     """The same branch x = sin p, its events changing where x crosses 0.6. With the events'
     times in the points' info the locator extrapolates the vanishing events' time gap to
-    zero: a grazing pair (two switches at 0.5 -+ sqrt(0.6 - x), gap^2 linear) or a switch
-    at 0.5 - 0.7 (0.6 - x) meeting the lift-off at 0.5 (gap linear). Located to 1e-6 like
-    the bisection, in at most half its solves."""
+    zero: a grazing pair (two switches at 0.5 -+ sqrt(0.6 - x), gap^2 linear), a switch
+    at 0.5 - 0.7 (0.6 - x) meeting the lift-off at 0.5 (gap linear), or the same switch
+    becoming the lift-off beyond (a merge of the two into 'liftoff@sw', gap linear).
+    Located to 1e-6 like the bisection, in at most half its solves."""
     p_star = math.asin(0.6)
 
     def F(u, p):
@@ -212,6 +213,10 @@ def test_event_change_with_event_times_is_located_in_far_fewer_solves(kind):
         elif x < 0.6:
             sig, t = ("impact", "sw", "liftoff", "touchdown"), (0.0, 0.5 - 0.7 * (0.6 - x),
                                                                 0.5, 1.0)
+        elif kind == "switch_becomes_liftoff":
+            # beyond, the switch itself is the lift-off (a leg's knee switch that would make
+            # the ground pull): one event under another name, a merge, gap linear
+            sig, t = ("impact", "liftoff@sw", "touchdown"), (0.0, 0.5 - 0.3 * (x - 0.6), 1.0)
         else:
             sig, t = ("impact", "liftoff", "touchdown"), (0.0, 0.5, 1.0)
         return PointInfo((0.5 + 0j,), sig, times=t if with_times else ())
