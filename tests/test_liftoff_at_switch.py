@@ -148,3 +148,39 @@ def test_analytic_monodromy_equals_finite_differences_through_the_switch_liftoff
                                section(monodromy_from_run(inner)), rtol=0, atol=1e-12 * scale)
     wrong = section(_composed(inner, {k: S_wrong}))
     assert np.abs(wrong - DPfd).max() > 1e-3 * scale
+
+
+def test_with_two_contacts_the_switch_releases_only_the_contacts_it_makes_pull():
+    """Toe and heel both on the ground (``contact.heel``): the target of a switch drops the
+    contacts whose normal force the switch turns from pushing to pulling, as the lift-off
+    transitions do, and the event is named after the first one released (the toe first).
+    The forces are set by hand here (the rule, not a trajectory): [toe, heel] in the old
+    and in the new mode."""
+    from hopleg_pin.body.leg import Leg
+    from hopleg_pin.hybrid.leg_system import LegHybridSystem
+
+    p = replace_path(load_params().case("B"), "contact.heel", True)
+    s = LegHybridSystem(Leg(p))
+    both = ("toe", "heel")
+    old, new = ("stance", 1, 1, both), ("stance", 1, -1, both)
+    x = np.array(load_cache()["B"]["touchdown_state"])
+
+    def with_forces(F_old, F_new):
+        table = {old: F_old, new: F_new, ("stance", 1, -1): (F_new[0],),
+                 ("stance", 1, -1, ("heel",)): (F_new[1],)}
+        s.contact_forces = lambda x, key: np.array([[0.0, f] for f in table[key]])
+        return s._unilateral(x, old, new)
+
+    assert with_forces((300.0, 200.0), (250.0, 150.0)) == new
+    # the toe released, the heel keeps pushing: the heel's stance, a lift-off of the toe
+    k = with_forces((300.0, 200.0), (-5.0, 150.0))
+    assert k == ("stance", 1, -1, ("heel",)) and s._released_name(both, k) == "liftoff"
+    # the heel released: the toe's stance, 'liftoff_heel'
+    k = with_forces((300.0, 200.0), (250.0, -3.0))
+    assert k == ("stance", 1, -1) and s._released_name(both, k) == "liftoff_heel"
+    assert with_forces((300.0, 200.0), (-5.0, -3.0)) == FLIGHT
+    assert s._released_name(both, FLIGHT) == "liftoff"
+    assert s._released_name(both, new) is None
+    # a heel that already pulled before the switch is not released by it (settle() decides
+    # a pulling secondary contact's fate where it is entered, not the switch)
+    assert with_forces((300.0, -1.0), (250.0, -3.0)) == new
