@@ -21,6 +21,11 @@ at zero (or already across), it fires at once at the same time (a zero-length ar
 any integration. A coincident guard the new mode does not have stays listed in the record,
 so nothing is dropped silently.
 
+A transition may name its event by the mode it leads to (``Transition.name_of``): a sgn
+switch of a stance whose new mode releases the contact is recorded as that contact's
+'liftoff', with the guard that fired in ``EventRecord.guard`` (its h_x, the old mode's f-
+and the new mode's f+ make the saltation matrix, as for any event).
+
 With ``variational=True`` each arc also integrates the first variational equation
 ``Phi' = f_x Phi, Phi(t_start) = I``; the arc's ``phi`` is its state transition matrix, and
 each :class:`EventRecord` carries what a saltation matrix needs (f-, f+, g_x, h_x).
@@ -88,6 +93,10 @@ class Transition:
     reset: Callable[[Vector], Vector] = _identity
     reset_jacobian: Callable[[Vector], np.ndarray] | None = None  # None: identity
     status: "RunStatus | None" = None
+    #: names the event by the mode it leads to (None: the guard's name), e.g. a sgn switch
+    #: whose new mode releases a contact is that contact's lift-off; the record keeps the
+    #: guard that fired in ``EventRecord.guard`` (its h_x is the saltation's)
+    name_of: Callable[[Hashable], str] | None = None
 
 
 class Mode(Protocol):
@@ -175,6 +184,16 @@ class EventRecord:
     #: other guards of mode_before that crossed at the same instant (they fire next, at the
     #: same t, if the new mode has them; else they are only reported here)
     coincident: tuple[str, ...] = ()
+    #: the guard that fired where the event is named otherwise (``Transition.name_of``; None:
+    #: the guard is ``name``): h_x is that guard's gradient
+    guard: str | None = None
+
+    @property
+    def label(self) -> str:
+        """The event's name, with the guard that fired where it differs ('liftoff@switch_th23'):
+        what an event signature lists, so that a lift-off at a switch and one at the
+        crossing of the normal force are different events."""
+        return self.name if self.guard is None else f"{self.name}@{self.guard}"
 
 
 @dataclass
@@ -530,8 +549,9 @@ def run_hybrid(system: HybridSystem, mode_key: Hashable, x0: Vector, *, t0: floa
                                       coincident=coincident))
             return HybridRun(_failure(e), arcs, events,
                              f"{tr.guard.name} at t={t:.9g} s: {e}")
-        ev = EventRecord(tr.guard.name, t, key, new_key, x_minus, x_plus,
-                         coincident=coincident, **rec_kw)
+        name = (tr.name_of(new_key) if tr.name_of is not None else None) or tr.guard.name
+        ev = EventRecord(name, t, key, new_key, x_minus, x_plus, coincident=coincident,
+                         guard=None if name == tr.guard.name else tr.guard.name, **rec_kw)
         events.append(ev)
         x, key = x_plus, new_key
         if stop is not None and stop(ev):
