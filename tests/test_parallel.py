@@ -47,10 +47,18 @@ def test_grid_size_and_stable_ranges():
     assert grid_size(0.0, -2.0, 2.0, 0.1) == 41
     assert grid_size(1000.0, 500.0, 1500.0, 100.0) == 11
     assert grid_size(0.4, 0.4, 0.55, 0.05) == 4
-    pts = [SweepPoint(v, 0, s, 0.5, {}, ()) for v, s in
-           [(0.3, True), (0.0, False), (0.1, True), (0.2, True), (0.4, False), (0.5, True)]]
+    def branch(*vs):
+        return [SweepPoint(v, 0, s, 0.5, {}, ()) for v, s in vs]
+    pts = branch((0.0, False), (0.1, True), (0.2, True), (0.3, True), (0.4, False),
+                 (0.5, True))
     assert stable_ranges(pts) == [[0.1, 0.3], [0.5, 0.5]]
     assert stable_ranges([]) == []
+    # a branch stable up to its fold at 0.669, unstable back to 0.664, stable again there:
+    # stable orbits exist over [0.1, 0.669] (sorted by value the two sheets interleave)
+    fold = branch((0.1, True), (0.6, True), (0.665, True), (0.669, True), (0.6685, False),
+                  (0.666, False), (0.6641, False), (0.6640, True))
+    assert stable_ranges(fold) == [[0.1, 0.669]]
+    assert stable_ranges(sorted(fold, key=lambda q: q.value)) != [[0.1, 0.669]]
 
 
 def test_points_of_a_store_being_written_are_read_whole(tmp_path):

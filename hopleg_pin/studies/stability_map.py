@@ -28,16 +28,29 @@ __all__ = ["MapColumn", "StabilityMap", "stability_map", "render", "stable_range
 
 
 def stable_ranges(points) -> list[list[float]]:
-    """[lo, hi] of every run of consecutive stable points (sorted by value)."""
-    out, run = [], None
-    for pt in sorted(points, key=lambda p: p.value):
+    """The parameter values with a stable orbit, as sorted disjoint [lo, hi] ranges.
+
+    ``points`` in branch order (a sweep's points are: the down walk reversed, the start, the
+    up walk): every run of consecutive stable points along the branch covers [min, max] of
+    its values, and the runs' ranges are merged where they overlap. Where a branch folds
+    back, its two sheets cover the same values; sorting all points by value would interleave
+    them and cut a stable stretch into single points."""
+    runs, run = [], None
+    for pt in points:
         if pt.stable:
-            run = [pt.value, pt.value] if run is None else [run[0], pt.value]
+            run = [pt.value, pt.value] if run is None else [min(run[0], pt.value),
+                                                             max(run[1], pt.value)]
         elif run is not None:
-            out.append(run)
+            runs.append(run)
             run = None
     if run is not None:
-        out.append(run)
+        runs.append(run)
+    out: list[list[float]] = []
+    for lo, hi in sorted(runs):
+        if out and lo <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], hi)
+        else:
+            out.append([lo, hi])
     return out
 
 
