@@ -40,6 +40,16 @@ from hopleg_pin.studies.orbit import find_orbit
 SPIN = "readings.pi_a_wheel_spin"
 
 
+def _at_target(h, say, name):
+    """The homotopy's orbit when it reached the target; None otherwise (after a failed
+    stage its orbit is the last converged point of the path, at other parameters: storing
+    it under the target's digest would cache a wrong orbit)."""
+    if not h.converged:
+        say(f"{name}: {h.describe()}" + (f" ({h.message})" if h.message else ""))
+        return None
+    return h.orbit
+
+
 def derive(name: str, entries: dict, say) -> dict | None:
     base = load_params()
     if name == "B_held":
@@ -49,17 +59,18 @@ def derive(name: str, entries: dict, say) -> dict | None:
                 "flight hold 40 Nm/rad")
     elif name in ("A", "B", "C"):
         p = base.case(name)
-        res = first_orbit(p, progress=say, from_nearest=False).orbit
+        res = _at_target(first_orbit(p, progress=say, from_nearest=False), say, name)
         note = f"case {name}: simulated to the orbit at the case's parameters, Newton"
     elif name == "B_spin" or (name == "C_spin" and "B_spin" not in entries):
         p = replace_path(base.case(name[0]), SPIN, True)
-        res = homotopy_orbit(p, route=PPI_ROUTE, progress=say).orbit
+        res = _at_target(homotopy_orbit(p, route=PPI_ROUTE, progress=say), say, name)
         note = (f"case {name[0]}, wheel spin in Pi_A: P_Pi route (stable orbit at "
                 f"P_Pi=0.002, continued)")
     elif name == "C_spin":
         p = replace_path(base.case("C"), SPIN, True)
-        res = homotopy_orbit(p, route=KV_ROUTE, progress=say,
-                             guess=np.array(entries["B_spin"]["touchdown_state"])).orbit
+        res = _at_target(homotopy_orbit(p, route=KV_ROUTE, progress=say,
+                                        guess=np.array(entries["B_spin"]["touchdown_state"])),
+                         say, name)
         note = "case C, wheel spin in Pi_A: continued in K_v from B_spin"
     else:
         raise SystemExit(f"--cases: unknown entry {name!r}; allowed: A B C B_held B_spin C_spin")
