@@ -4,6 +4,7 @@ multipliers the eigenvalues of dg/dx."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -278,3 +279,33 @@ def test_a_map_locates_only_the_event_changes_across_which_the_stability_differs
     assert BifurcationType.EVENT_CHANGE in types
     with pytest.raises(ValueError, match="event_changes"):
         locate_bifurcations([a, b], BranchSolver(F, hook=hook), event_changes="some")
+
+
+def test_a_walk_that_stops_short_is_jumped_past_by_newton_at_a_fixed_parameter():
+    """The branch x = sqrt(p - 0.5) walked down from p = 1 ends at p = 0.5 (below it F has
+    another branch, x = -(p + 1), far away): the corrector fails down to its smallest step,
+    short of p_end = 0. jump_beyond then solves at a fixed p beyond the furthest point
+    (toward p_end) and lands on the other branch. A crawl is stopped short too; a completed
+    walk is not."""
+    from hopleg_pin.analysis import newton_solve
+    from hopleg_pin.studies.continuation import jump_beyond, stopped_short
+
+    def F(u, p):
+        if p >= 0.5 and u[0] >= 0.0:
+            return np.array([u[0] ** 2 - (p - 0.5)]), np.array([[2.0 * u[0]]])
+        return np.array([u[0] + p + 1.0]), np.array([[1.0]])
+
+    walk = pseudo_arclength(F, np.array([math.sqrt(0.5)]), 1.0, p_end=0.0, ds=0.1,
+                            ds_max=0.2, max_steps=50)
+    assert walk.status is ArclengthStatus.STEP_TOO_SMALL and stopped_short(walk)
+    assert min(q.p for q in walk.points) >= 0.5
+
+    class Orbit:
+        def solve(self, u, p):
+            return newton_solve(lambda v: F(v, p)[0], u, jacobian=lambda v: F(v, p)[1])
+
+    p, u = jump_beyond(Orbit(), walk, 0.2, p_end=0.0)
+    assert p < min(q.p for q in walk.points) and abs(u[0] + p + 1.0) < 1e-9
+    crawl = dataclasses.replace(walk, status=ArclengthStatus.CRAWLING)
+    done = dataclasses.replace(walk, status=ArclengthStatus.COMPLETED)
+    assert stopped_short(crawl) and not stopped_short(done)

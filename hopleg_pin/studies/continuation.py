@@ -154,11 +154,12 @@ MAX_JUMPS = 3
 
 
 def stopped_short(walk: ArclengthResult) -> bool:
-    """The walk ended before its target: the branch folded back out of the range, or the
+    """The walk ended before its target: the branch folded back out of the range, the
     corrector failed down to the smallest step (an event change ends the smooth branch:
-    the residual is continuous there but its Jacobian or the event sequence is not)."""
+    the residual is continuous there but its Jacobian or the event sequence is not), or it
+    crawled (``max_extra`` points in a row short of its next target)."""
     return bool(walk.points) and (
-        walk.status is ArclengthStatus.STEP_TOO_SMALL or
+        walk.status in (ArclengthStatus.STEP_TOO_SMALL, ArclengthStatus.CRAWLING) or
         (walk.status is ArclengthStatus.LEFT_RANGE and bool(walk.folds)))
 
 

@@ -46,6 +46,7 @@ from ..params import Params, get_path, replace_path
 from .cache import params_digest
 from .continuation import (MAX_JUMPS, OrbitBranch, continue_from_nearest, jump_beyond,
                            stopped_short)
+from .sweep import MAX_EXTRA
 from .orbit import SCALE, OrbitResult, find_orbit, unknowns_of
 
 __all__ = ["Route", "SIM_ROUTE", "PPI_ROUTE", "HOLD_ROUTE", "KV_ROUTE", "DEFAULT_ROUTES",
@@ -283,10 +284,14 @@ def homotopy_orbit(target: Params, *, route: Route = PPI_ROUTE,
         h = 1.0 / route.steps_per_stage
         u_from = start.u
         for _ in range(MAX_JUMPS + 1):
+            # the stage's grid of s (steps of h) makes a crawl visible: a walk that makes
+            # MAX_EXTRA points in a row without reaching the next one stops short and jumps
             walk = pseudo_arclength(orbit.F, u_from, s0, p_end=1.0, scale=SCALE,
                                     p_scale=None, ds=2 * h, ds_min=h / 64, ds_max=8 * h,
                                     max_steps=20 * route.steps_per_stage, F_p=orbit.F_p,
-                                    on_point=on_point)
+                                    targets=[k * h for k in range(1, route.steps_per_stage)
+                                             if k * h > s0],
+                                    max_extra=MAX_EXTRA, on_point=on_point)
             if not stopped_short(walk):
                 break
             jump = jump_beyond(orbit, walk, h)
