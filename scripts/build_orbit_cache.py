@@ -51,29 +51,25 @@ def _at_target(h, say, name):
 
 
 def derive(name: str, entries: dict, say) -> dict | None:
-    base = load_params()
+    if name not in ("A", "B", "C", "B_held", "B_spin", "C_spin"):
+        raise SystemExit(f"--cases: unknown entry {name!r}; allowed: A B C B_held B_spin C_spin")
+    p = entry_params(name)
     if name == "B_held":
-        p = replace_path(params_at(base.case("B"), 0, 0.0, HOLD_ROUTE.stages), SPIN, True)
         res = find_orbit(p, start_guess(p, HOLD_ROUTE.start_hops, False), analyse=False)
         note = ("held-wheel start, wheel spin in Pi_A: case B gains, stance Pr=400, Dr=30, "
                 "flight hold 40 Nm/rad")
     elif name in ("A", "B", "C"):
-        p = base.case(name)
         res = _at_target(first_orbit(p, progress=say, from_nearest=False), say, name)
         note = f"case {name}: simulated to the orbit at the case's parameters, Newton"
-    elif name == "B_spin" or (name == "C_spin" and "B_spin" not in entries):
-        p = replace_path(base.case(name[0]), SPIN, True)
+    elif name == "B_spin" or "B_spin" not in entries:
         res = _at_target(homotopy_orbit(p, route=PPI_ROUTE, progress=say), say, name)
         note = (f"case {name[0]}, wheel spin in Pi_A: P_Pi route (stable orbit at "
                 f"P_Pi=0.002, continued)")
-    elif name == "C_spin":
-        p = replace_path(base.case("C"), SPIN, True)
+    else:
         res = _at_target(homotopy_orbit(p, route=KV_ROUTE, progress=say,
                                         guess=np.array(entries["B_spin"]["touchdown_state"])),
                          say, name)
         note = "case C, wheel spin in Pi_A: continued in K_v from B_spin"
-    else:
-        raise SystemExit(f"--cases: unknown entry {name!r}; allowed: A B C B_held B_spin C_spin")
     if res is None or not res.converged:
         say(f"{name}: no orbit ({'none' if res is None else res.status})")
         return None

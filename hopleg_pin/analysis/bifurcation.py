@@ -316,7 +316,7 @@ class _GapModel:
     def add(self, sigma: float, info) -> None:
         if not self.idx or tuple(info.signature) != self.signature:
             return
-        times = tuple(getattr(info, "times", ()) or ())
+        times = tuple(info.times)
         if len(times) != len(self.signature):
             return
         g = _time_gap(times, self.idx)
@@ -349,7 +349,7 @@ def _event_change(solver, a, b, tol_p) -> Bifurcation:
     for mo in models:                           # the two ends, where their times are known
         mo.add(0.0, a)
         mo.add(chord.L, b)
-    widths = [hi - lo]              # the bracket after each solve (the safeguard's record)
+    widths = []                     # the bracket before each solve (the safeguard's record)
     prev_root = None
     ok = False
     for _ in range(80):
@@ -359,6 +359,7 @@ def _event_change(solver, a, b, tol_p) -> Bifurcation:
             break
         if hi - lo <= 1e-12 * chord.L:
             break
+        widths.append(hi - lo)
         trial = 0.5 * (lo + hi)
         # a model step is allowed while the model steps keep halving the bracket every two
         # solves; else this solve bisects
@@ -385,7 +386,6 @@ def _event_change(solver, a, b, tol_p) -> Bifurcation:
         except _NoPoint:
             # no smooth orbit there: the change lies at or before it
             hi, p_hi, hi_on_branch = trial, solver.up_of(chord.ya + trial * chord.c)[1], False
-            widths.append(hi - lo)
             continue
         for mo in models:
             mo.add(trial, info)
@@ -393,7 +393,6 @@ def _event_change(solver, a, b, tol_p) -> Bifurcation:
             lo, p_lo, info_lo, u_lo = trial, chord.p_of(corr), info, solver.up_of(corr.y)[0]
         else:
             hi, p_hi, info_hi, hi_on_branch = trial, chord.p_of(corr), info, True
-        widths.append(hi - lo)
     mult = tuple(info_lo.multipliers) if info_lo is not None else ()
     after = info_hi.signature if info_hi is not None else b.signature
     # where no orbit could be solved beyond, the last orbit with a's events marks the change

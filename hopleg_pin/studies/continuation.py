@@ -29,7 +29,7 @@ from .orbit import SCALE, OrbitProblem, OrbitResult, find_orbit, state_of, unkno
 
 __all__ = ["OrbitBranch", "OrbitData", "ContinuedOrbit", "continue_orbit", "get_path",
            "interpolate_params", "nearest_cached", "cached_by_distance",
-           "continue_from_nearest", "jump_beyond", "stopped_short", "MAX_JUMPS"]
+           "continue_from_nearest", "jump_beyond", "stopped_short", "MAX_JUMPS", "MAX_EXTRA"]
 
 
 @dataclass(frozen=True)
@@ -151,6 +151,9 @@ def _walk(params_of, u_start, p0: float, p1: float, *, ds, ds_max, max_steps, pr
 
 #: times a walk may jump past the end of its smooth branch (see :func:`jump_beyond`)
 MAX_JUMPS = 3
+#: a walk with a grid ends after this many points in a row between two grid values (where
+#: the corrector converges only in tiny steps, near a branch's end; a fold takes fewer)
+MAX_EXTRA = 12
 
 
 def stopped_short(walk: ArclengthResult) -> bool:

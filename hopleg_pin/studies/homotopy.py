@@ -44,9 +44,8 @@ from ..files import write_atomic
 from ..hybrid.simulate import default_touchdown_state, simulate
 from ..params import Params, get_path, replace_path
 from .cache import params_digest
-from .continuation import (MAX_JUMPS, OrbitBranch, continue_from_nearest, jump_beyond,
-                           stopped_short)
-from .sweep import MAX_EXTRA
+from .continuation import (MAX_EXTRA, MAX_JUMPS, OrbitBranch, continue_from_nearest,
+                           jump_beyond, stopped_short)
 from .orbit import SCALE, OrbitResult, find_orbit, unknowns_of
 
 __all__ = ["Route", "SIM_ROUTE", "PPI_ROUTE", "HOLD_ROUTE", "KV_ROUTE", "DEFAULT_ROUTES",

@@ -41,7 +41,7 @@ from ..errors import InputError
 from ..files import write_atomic
 from ..params import Params, get_path, params_to_dict, replace_path
 from .cache import params_digest
-from .continuation import OrbitBranch
+from .continuation import MAX_EXTRA, OrbitBranch
 from .orbit import SCALE, orbit_indicators, unknowns_of
 
 __all__ = ["SweepPoint", "SweepResult", "DirectionResult", "SweepStatus", "PointStore",
@@ -294,11 +294,6 @@ class PointStore:
 
 def _write_json(path: Path, data) -> None:
     write_atomic(path, json.dumps(data, indent=2, default=float) + "\n")
-
-
-#: a direction ends after this many walk points in a row between two grid values (where
-#: the corrector converges only in tiny steps, near a branch's end; a fold takes fewer)
-MAX_EXTRA = 12
 
 
 def grid_values(v0: float, lo: float, hi: float, step: float) -> list[float]:
