@@ -121,11 +121,14 @@ def say(msg: str) -> None:
 
 
 class HopBar:
-    """A tqdm bar on stderr for ``progress(done, total)`` callbacks of simulate()."""
+    """A tqdm bar on stderr for ``progress(done, total)`` callbacks of simulate().
+
+    The bar stays on screen when closed (``leave=True``): its last line is the count of
+    hops done, and tqdm's rate limit would otherwise skip drawing the final 100 %."""
 
     def __init__(self, total: int, desc: str):
         from tqdm import tqdm
-        self.bar = tqdm(total=total, desc=desc, unit="hop", file=sys.stderr, leave=False,
+        self.bar = tqdm(total=total, desc=desc, unit="hop", file=sys.stderr, leave=True,
                         dynamic_ncols=True)
 
     def __call__(self, done: int, total: int) -> None:
