@@ -104,7 +104,7 @@ def newton_solve(residual: Callable[[np.ndarray], np.ndarray | None], u0, *,
                  jacobian: Callable[[np.ndarray], np.ndarray] | None = None, scale=None,
                  tol: float = 1e-9, max_iter: int = 50, fd_step: float = 1e-7,
                  min_step_length: float = 2.0 ** -12, armijo: float = 1e-4,
-                 rcond: float = 1e-13) -> ShootingResult:
+                 rcond: float = 1e-13, fd_fallback: bool = True) -> ShootingResult:
     """Solve ``residual(u) = 0`` by damped Newton (Gauss-Newton if non-square).
 
     Parameters
@@ -126,6 +126,10 @@ def newton_solve(residual: Callable[[np.ndarray], np.ndarray | None], u0, *,
     rcond
         The Jacobian (in scaled unknowns) is singular when its smallest singular value is
         ``<= rcond`` times its largest.
+    fd_fallback
+        With ``jacobian`` given: fall back to finite differences where its step fails (a
+        try that may fail anyway, such as a jump past a branch's end, passes False: a
+        finite-difference Jacobian costs one residual per unknown).
     """
     u = np.array(u0, dtype=float).reshape(-1)
     s = np.ones_like(u) if scale is None else np.broadcast_to(
@@ -146,7 +150,8 @@ def newton_solve(residual: Callable[[np.ndarray], np.ndarray | None], u0, *,
     for k in range(1, max_iter + 1):
         if norm <= tol:
             return result(ShootingStatus.CONVERGED, k - 1)
-        kinds = ("analytic", "fd") if jacobian is not None else ("fd",)
+        kinds = (("analytic", "fd") if fd_fallback else ("analytic",)) \
+            if jacobian is not None else ("fd",)
         last_failure = None
         for kind in kinds:
             if kind == "analytic":

@@ -104,7 +104,8 @@ class OrbitBranch:
                          OrbitData(x0, fl, hops[0] if hops else None),
                          tuple(float(e.t) for e in run.events))
 
-    def solve(self, u0, p, *, tol: float = 1e-9, max_iter: int = 12):
+    def solve(self, u0, p, *, tol: float = 1e-9, max_iter: int = 12,
+              fd_fallback: bool = True):
         """Damped Newton at the fixed ``p`` (a start point): the ShootingResult."""
         cache = {}
 
@@ -119,7 +120,7 @@ class OrbitBranch:
             return self.F(u, p)[1]
 
         return newton_solve(residual, np.asarray(u0, dtype=float), jacobian=jacobian,
-                            scale=SCALE, tol=tol, max_iter=max_iter)
+                            scale=SCALE, tol=tol, max_iter=max_iter, fd_fallback=fd_fallback)
 
 
 @dataclass(frozen=True)
