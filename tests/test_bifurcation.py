@@ -309,3 +309,44 @@ def test_a_walk_that_stops_short_is_jumped_past_by_newton_at_a_fixed_parameter()
     crawl = dataclasses.replace(walk, status=ArclengthStatus.CRAWLING)
     done = dataclasses.replace(walk, status=ArclengthStatus.COMPLETED)
     assert stopped_short(crawl) and not stopped_short(done)
+
+
+def test_a_long_step_whose_tangent_turns_by_more_than_90_degrees_is_no_fold():
+    """u = (1 + 10 p^2) (cos 6p, sin 6p) is a function of p: no fold anywhere. The step
+    from p = 0 lands on the target 0.5, where the tangent's u part points nearly opposite
+    to the start's (scaled, with p weighed like u at the start). Oriented along the
+    previous tangent it had p decreasing: the walk reported a fold, went back and looped
+    to max_steps. A step at a held p that went on in p keeps p's direction."""
+    from hopleg_pin.analysis import pseudo_arclength
+
+    def F(u, p):
+        return u - np.array([np.cos(6 * p), np.sin(6 * p)]) * (1 + 10 * p * p), np.eye(2)
+
+    def F_p(u, p, r):
+        c, s, R = np.cos(6 * p), np.sin(6 * p), 1 + 10 * p * p
+        return -np.array([-6 * s * R + 20 * p * c, 6 * c * R + 20 * p * s])
+
+    res = pseudo_arclength(F, np.array([1.0, 0.0]), 0.0, direction=1.0, bounds=(-2, 0.6),
+                           targets=[0.5], p_scale=None, ds=0.5, ds_max=0.5, F_p=F_p)
+    assert res.status is ArclengthStatus.COMPLETED and res.folds == ()
+    assert [q.p for q in res.points] == pytest.approx([0.0, 0.5])
+    assert res.points[1].tangent[-1] > 0
+
+
+def test_a_target_on_the_bound_is_polished_when_the_last_step_passes_it():
+    """u = 50 tan p toward the target and bound 1.45: the tangent's p component falls
+    below 0.1 near it, so the steps do not land on 1.45 and the walk would end one step
+    short of it ("reached 1.45" at p = 1.4499 without the requested orbit). The target
+    left between the last point and the bound is solved at its exact value."""
+    from hopleg_pin.analysis import pseudo_arclength
+
+    def F(u, p):
+        return np.array([u[0] - 50 * np.tan(p)]), np.eye(1)
+
+    res = pseudo_arclength(F, np.array([0.0]), 0.0, direction=1.0, bounds=(-1.45, 1.45),
+                           targets=[1.45], p_scale=None, ds=0.3, ds_max=0.6,
+                           F_p=lambda u, p, r: np.array([-50 / np.cos(p) ** 2]))
+    assert res.status is ArclengthStatus.COMPLETED
+    last = res.points[-1]
+    assert last.kind is PointKind.TARGET and last.p == pytest.approx(1.45, abs=1e-12)
+    assert last.u[0] == pytest.approx(50 * np.tan(1.45), rel=1e-9)

@@ -425,6 +425,20 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
                 bound = hi if p_pred > hi else lo
                 forward = (p_pred > hi) == (direction > 0) and not len(folds) % 2
                 if forward and p_end is None:
+                    g_last = ahead(p, sign)
+                    if g_last is not None:
+                        # a target left between the last point and the bound (the step
+                        # did not land on it: the tangent's p component was too small);
+                        # polish it at that exact value from the predicted branch
+                        w = (g_last - p) / (p_pred - p)
+                        t_pol = time.perf_counter()
+                        pol = solver.solve_at_p(y + w * (y_pred - y), g_last)
+                        if pol.converged:
+                            finish(make_point(pol, PointKind.TARGET, failed, 0.0, t_pol),
+                                   None, t_pol)
+                        else:
+                            say(f"arclength: no polished point at p={g_last:.6g} "
+                                f"({pol.status.value})")
                     return end(ArclengthStatus.COMPLETED, f"reached {bound:g}")
                 if forward:
                     return end(ArclengthStatus.STEP_TOO_SMALL,
@@ -462,6 +476,12 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
                            f"({corr.status.value})", failed)
         t_new = solver.tangent(corr.J, fp_new, t)
         p_new = pt.p
+        if natural and sign * (p_new - p) > 0 and t_new[-1] * sign < 0:
+            # a step at a held p went on in p, so the branch did not turn between the two
+            # points; the tangent can still have rotated by more than 90 degrees in the
+            # scaled space over a long step (u varying fast), and then orienting it along
+            # the previous tangent would report a fold that is not there
+            t_new = -t_new
         if landing is None:
             # requested values jumped over by an arclength step (near a fold): polish each
             # at that exact value from the branch interpolated between the two points
