@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from hopleg_pin import load_params
+from hopleg_pin.params import replace_path
 from hopleg_pin.studies.cache import load_cache
 from hopleg_pin.analysis import PointKind
 from hopleg_pin.studies.sweep import (INDICATORS, PointStore, SweepPoint, SweepStatus, crossings,
@@ -295,3 +296,31 @@ def test_interpolated_parameters_move_every_differing_number_together():
     assert sum(fr) == pytest.approx(1.0, abs=1e-12)   # the constraint holds on the way
     end = interpolate_params(a, b, 1.0)
     assert end.body == b.body and end.control == b.control
+
+
+@pytest.mark.slow
+def test_a_sweep_jumps_past_the_end_of_a_smooth_branch():
+    """B's branch in E0, walked down from 900 J in steps of 100 J, ends its smooth part at
+    ~581 J (an event change: the corrector stops contracting there), but the orbit goes on
+    below it (natural continuation of the earlier sweeps reached 493.8 J). The walk stops
+    short, Newton at the next grid value (500 J) from the furthest orbit finds the orbit
+    there, and the event change between them is located; without the jump the sweep
+    ended at ~581 J and the map lost its 500 J column. On the way the first step (900 to
+    800 J) turns the tangent by more than 90 degrees, which was once read as a fold."""
+    p = load_params().case("B")
+    rows = list(csv.DictReader(open("docs/studies/e0_sweep_case_B.csv")))
+    row = next(r for r in rows if float(r["value"]) == 900.0)
+    x0 = np.array([float(row[f"x{i}"]) for i in range(12)])
+    res = sweep(replace_path(p, "control.E0", 900.0), "control.E0", 500.0, 900.0, 100.0, x0,
+                directions=("down",))
+    assert res.status is SweepStatus.COMPLETED
+    assert "jumped" in res.ends["down"] and "-> 500" in res.ends["down"], res.ends
+    down = [pt for pt in reversed(res.points) if pt.direction == -1]     # in walk order
+    assert [pt.value for pt in down] == sorted((pt.value for pt in down), reverse=True)
+    assert down[-1].value == pytest.approx(500.0, abs=1e-12)
+    walked = [pt.value for pt in down[:-1]]
+    assert min(walked) > 575.0                        # the smooth part ends near 581 J
+    assert {600.0, 700.0, 800.0} <= {round(v, 9) for v in walked}
+    assert not [b for b in res.bifurcations if b["type"] == "branch_fold"]
+    changes = [b for b in res.bifurcations if b["type"] == "event_change"]
+    assert any(575.0 < b["value"] < 590.0 and b["located"] for b in changes), changes

@@ -41,7 +41,7 @@ from ..errors import InputError
 from ..files import write_atomic
 from ..params import Params, get_path, params_to_dict, replace_path
 from .cache import params_digest
-from .continuation import MAX_EXTRA, OrbitBranch
+from .continuation import MAX_EXTRA, MAX_JUMPS, OrbitBranch
 from .orbit import SCALE, orbit_indicators, unknowns_of
 
 __all__ = ["SweepPoint", "SweepResult", "DirectionResult", "SweepStatus", "PointStore",
@@ -327,6 +327,29 @@ def _solver(orbit: OrbitBranch, p_scale: float) -> BranchSolver:
                         hook=orbit.info)
 
 
+#: walk ends after which a sweep tries Newton at the next grid value (natural continuation's
+#: step): the corrector failed down to the smallest step or crawled, typically at an event
+#: change that ends the smooth branch while the orbit continues beyond it. A fold that
+#: turns the branch back out of the range is a real end and is not jumped.
+JUMPED_ENDS = (ArclengthStatus.STEP_TOO_SMALL, ArclengthStatus.CRAWLING)
+
+
+def _jump(orbit: OrbitBranch, far: SweepPoint, target: float, sign: int):
+    """The orbit at ``target`` by damped Newton from ``far``'s orbit (analytic Jacobians
+    only, 8 iterations: a jump that fails must not cost finite differences), as an
+    ArclengthPoint of kind ``grid``, or None."""
+    t0 = time.perf_counter()
+    periods, plain = orbit.variational_periods, orbit.plain_periods
+    sol = orbit.solve(unknowns_of(np.array(far.touchdown_state)), target, max_iter=8,
+                      fd_fallback=False)
+    if not sol.converged:
+        return None
+    info = orbit.info(sol.u, target)
+    return ArclengthPoint(target, sol.u, PointKind.TARGET, None, sol.iterations,
+                          orbit.variational_periods - periods, orbit.plain_periods - plain,
+                          0, seconds=time.perf_counter() - t0, info=info)
+
+
 def sweep_direction(params: Params, path: str, lo: float, hi: float, step: float,
                     start: SweepPoint, name: str, *, resume: tuple[SweepPoint, ...] = (),
                     on_point: Callable[[SweepPoint], None] | None = None,
@@ -355,19 +378,40 @@ def sweep_direction(params: Params, path: str, lo: float, hi: float, step: float
             on_point(sp)
         _say_point(say, path, sp)
 
-    res = pseudo_arclength(
-        orbit.F, unknowns_of(np.array(last.touchdown_state)), last.value, direction=sign,
-        bounds=(lo, hi), targets=grid, scale=SCALE, p_scale=None, ds=step,
-        ds_min=step / 64, ds_max=4 * step, max_steps=8 * len(grid) + 40,
-        F_p=orbit.F_p, hook=orbit.info, previous=previous, on_point=record,
-        tangent_by_fit=True, max_extra=MAX_EXTRA,
-        progress=lambda m: say(f"{path}: {name}: {m}") if m.startswith(
-            ("arclength: corrector", "arclength: fold", "arclength: no polished")) else None)
+    jumps: list[str] = []
+    while True:
+        res = pseudo_arclength(
+            orbit.F, unknowns_of(np.array(last.touchdown_state)), last.value, direction=sign,
+            bounds=(lo, hi), targets=grid, scale=SCALE, p_scale=None, ds=step,
+            ds_min=step / 64, ds_max=4 * step, max_steps=8 * len(grid) + 40,
+            F_p=orbit.F_p, hook=orbit.info, previous=previous, on_point=record,
+            tangent_by_fit=True, max_extra=MAX_EXTRA,
+            progress=lambda m: say(f"{path}: {name}: {m}") if m.startswith(
+                ("arclength: corrector", "arclength: fold", "arclength: no polished"))
+            else None)
+        if len(jumps) == MAX_JUMPS or res.status not in JUMPED_ENDS:
+            break
+        far = (max if sign > 0 else min)((*chain, *new), key=lambda q: q.value)
+        ahead = [g for g in grid if sign * (g - far.value) > 1e-9 * max(1.0, abs(g))]
+        if not ahead:
+            break
+        target = min(ahead) if sign > 0 else max(ahead)
+        jumped = _jump(orbit, far, target, sign)
+        if jumped is None:
+            say(f"{path}: {name}: no orbit at {target:g} by Newton from {far.value:g}")
+            break
+        jumps.append(f"{far.value:g} -> {target:g}")
+        say(f"{path}: {name}: jumped from {far.value:g} ({res.status.value}) to {target:g}")
+        record(jumped)
+        last, previous = new[-1], None
     if res.status is ArclengthStatus.COMPLETED:
         end = res.message
     else:
         at = (new or chain)[-1].value
         end = f"no orbit beyond {at:g} ({res.status.value}: {res.message})"
+    if jumps:
+        end += f"; jumped past the end of a smooth branch by Newton at the next grid value: " \
+               f"{', '.join(jumps)}"
     say(f"{path}: {name}: {end}")
     bifs: tuple[Bifurcation, ...] = ()
     if locate:
