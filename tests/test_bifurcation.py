@@ -350,3 +350,21 @@ def test_a_target_on_the_bound_is_polished_when_the_last_step_passes_it():
     last = res.points[-1]
     assert last.kind is PointKind.TARGET and last.p == pytest.approx(1.45, abs=1e-12)
     assert last.u[0] == pytest.approx(50 * np.tan(1.45), rel=1e-9)
+
+
+def test_targets_are_reported_at_exactly_the_requested_values():
+    """The walker works on p / p_scale; converting back costs round-off (a map's column at
+    800.0000000000001 instead of 800, which a lookup by value then misses). A point on a
+    target carries the target's exact value."""
+    from hopleg_pin.analysis import pseudo_arclength
+
+    def F(u, p):
+        return np.array([u[0] - 3 * np.sin(p)]), np.eye(1)
+
+    targets = [round(0.1 * k, 12) for k in range(0, 11)]
+    res = pseudo_arclength(F, np.array([0.0]), 0.0, direction=1.0, bounds=(0.0, 1.0),
+                           targets=targets, p_scale=0.3, ds=0.1, ds_max=0.4,
+                           F_p=lambda u, p, r: np.array([-3 * np.cos(p)]))
+    assert res.status is ArclengthStatus.COMPLETED
+    on = [q.p for q in res.points if q.kind is PointKind.TARGET]
+    assert len(on) == 10 and all(p in targets for p in on)

@@ -367,8 +367,11 @@ def pseudo_arclength(F: Callable, u0, p0: float, *, p_end: float | None = None,
     def make_point(corr: Correction, kind, failed_before, sigma, t_start) -> ArclengthPoint:
         """The point at a converged corrector; the hook runs before any other evaluation."""
         uu, pp = solver.up_of(corr.y)
-        if kind is PointKind.EXTRA and any(abs(pp - g) <= p_tol for g in tg):
-            kind = PointKind.TARGET
+        on_target = [g for g in tg if abs(pp - g) <= p_tol]
+        if on_target:
+            # the scaled p differs from the target by round-off only (800.0000000000001):
+            # report the grid value itself, so maps and stores key on the value asked for
+            pp, kind = on_target[0], PointKind.TARGET
         inf = hook(uu, pp) if hook is not None else None
         return ArclengthPoint(pp, uu.copy(), kind, None, corr.iterations, 0, 0,
                               failed_before, sigma, time.perf_counter() - t_start, inf,
