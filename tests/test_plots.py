@@ -151,9 +151,10 @@ def test_fig7_from_docs_studies(tmp_path):
     rows, meta = _check_files(files, {"Kv_m", "stable", "spectral_radius",
                                       "mean_velocity_m_per_s"})
     stored = json.loads((STUDIES / "kv_sweep_case_A.json").read_text())
-    assert meta["limits_from"] == "stability_boundaries"
+    # the stored sweep is the walker's: its limits are the located bifurcations
+    assert meta["limits_from"] == "bifurcations"
     assert [lim["value"] for lim in meta["limits"]] == pytest.approx(
-        stored["stability_boundaries"])
+        sorted(b["value"] for b in stored["bifurcations"]))
     assert len(rows) == stored["points"]
 
 
@@ -211,7 +212,7 @@ def test_fig8_and_fig10_from_docs_studies(tmp_path):
                                    "min_ankle_height_m"})
     assert meta["U_s"] == pytest.approx(490.4, abs=0.1)
     assert set(meta["cases"]) == {"A", "B", "C"}
-    assert sum(r["kind"] == "orbit" for r in rows) == 287
+    assert sum(r["kind"] == "orbit" for r in rows) == len(_rows(STUDIES / "map_E0_Kv.csv")[1])
     f10 = make_figure("fig10", tmp_path, source=STUDIES, svg=False)
     rows, meta = _check_files(f10, {"E0_J", "toe_ahead_of_com_m", "mean_velocity_m_per_s",
                                     "cmske_ratio"})
