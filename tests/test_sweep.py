@@ -324,3 +324,28 @@ def test_a_sweep_jumps_past_the_end_of_a_smooth_branch():
     assert not [b for b in res.bifurcations if b["type"] == "branch_fold"]
     changes = [b for b in res.bifurcations if b["type"] == "event_change"]
     assert any(575.0 < b["value"] < 590.0 and b["located"] for b in changes), changes
+
+
+@pytest.mark.slow
+def test_a_jump_past_an_s_shaped_pair_of_folds_starts_where_the_walk_stopped():
+    """B at E0 = 1200 J walked up in K_v from 0.7: the branch folds back at K_v ~ 0.762
+    (a multiplier through +1) and the corrector crawls toward the second turn at ~0.7225. Newton at the next grid value 0.8
+    does not contract from the furthest point (the first fold) but does from the last point
+    of the walk; it finds the stable orbit there (spectral radius
+    0.762, the orbit natural continuation had reached by a step from 0.7)."""
+    p = replace_path(load_params().case("B"), "control.E0", 1200.0)
+    rows = list(csv.DictReader(open("docs/studies/map_E0_Kv.csv")))
+    row = next(r for r in rows if float(r["E0"]) == 1200.0 and float(r["Kv"]) == 0.7)
+    x0 = np.array([float(row[f"x{i}"]) for i in range(12)])
+    res = sweep(replace_path(p, "control.Kv", 0.7), "control.Kv", 0.7, 0.8, 0.1, x0,
+                directions=("up",))
+    assert "jumped" in res.ends["up"] and "-> 0.8" in res.ends["up"], res.ends
+    src = float(res.ends["up"].split("value: ")[1].split(" -> ")[0])
+    assert 0.72 < src < 0.75, res.ends            # from past the second fold
+    turn = [b["value"] for b in res.bifurcations if b["type"] == "branch_fold"]
+    assert len(turn) == 1 and 0.755 < turn[0] < 0.77, res.bifurcations
+    folds = sorted(b["value"] for b in res.bifurcations if b["type"] == "fold")
+    assert folds[0] < src and 0.755 < folds[-1] < 0.77, folds    # +1 at both turns
+    at = [pt for pt in res.points if pt.value == 0.8]
+    assert len(at) == 1 and at[0].stable
+    assert at[0].spectral_radius == pytest.approx(0.7625, abs=2e-3)

@@ -334,13 +334,13 @@ def _solver(orbit: OrbitBranch, p_scale: float) -> BranchSolver:
 JUMPED_ENDS = (ArclengthStatus.STEP_TOO_SMALL, ArclengthStatus.CRAWLING)
 
 
-def _jump(orbit: OrbitBranch, far: SweepPoint, target: float, sign: int):
-    """The orbit at ``target`` by damped Newton from ``far``'s orbit (analytic Jacobians
+def _jump(orbit: OrbitBranch, start: SweepPoint, target: float, sign: int):
+    """The orbit at ``target`` by damped Newton from ``start``'s orbit (analytic Jacobians
     only, 8 iterations: a jump that fails must not cost finite differences), as an
     ArclengthPoint of kind ``grid``, or None."""
     t0 = time.perf_counter()
     periods, plain = orbit.variational_periods, orbit.plain_periods
-    sol = orbit.solve(unknowns_of(np.array(far.touchdown_state)), target, max_iter=8,
+    sol = orbit.solve(unknowns_of(np.array(start.touchdown_state)), target, max_iter=8,
                       fd_fallback=False)
     if not sol.converged:
         return None
@@ -391,17 +391,27 @@ def sweep_direction(params: Params, path: str, lo: float, hi: float, step: float
             else None)
         if len(jumps) == MAX_JUMPS or res.status not in JUMPED_ENDS:
             break
-        far = (max if sign > 0 else min)((*chain, *new), key=lambda q: q.value)
+        walked = (*chain, *new)
+        far = (max if sign > 0 else min)(walked, key=lambda q: q.value)
         ahead = [g for g in grid if sign * (g - far.value) > 1e-9 * max(1.0, abs(g))]
         if not ahead:
             break
         target = min(ahead) if sign > 0 else max(ahead)
-        jumped = _jump(orbit, far, target, sign)
+        # from where the walk stopped first: on an S-shaped pair of folds that is nearer
+        # the part going on than the furthest point (the first turn), from which Newton
+        # may not contract (B at 1200 J: 0.7229 -> 0.8 in 5 iterations, 0.7619 not in 8)
+        starts = [walked[-1]] + ([far] if far is not walked[-1] else [])
+        jumped, start = None, None
+        for start in starts:
+            jumped = _jump(orbit, start, target, sign)
+            if jumped is not None:
+                break
         if jumped is None:
-            say(f"{path}: {name}: no orbit at {target:g} by Newton from {far.value:g}")
+            say(f"{path}: {name}: no orbit at {target:g} by Newton from "
+                f"{' or '.join(f'{q.value:g}' for q in starts)}")
             break
-        jumps.append(f"{far.value:g} -> {target:g}")
-        say(f"{path}: {name}: jumped from {far.value:g} ({res.status.value}) to {target:g}")
+        jumps.append(f"{start.value:g} -> {target:g}")
+        say(f"{path}: {name}: jumped from {start.value:g} ({res.status.value}) to {target:g}")
         record(jumped)
         last, previous = new[-1], None
     if res.status is ArclengthStatus.COMPLETED:
