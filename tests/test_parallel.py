@@ -352,3 +352,32 @@ def test_direction_results_are_assembled_by_sweep_itself(tmp_path, with_store):
         rows = list(csv.DictReader((root / "points.csv").open()))
         assert sorted(float(r["value"]) for r in rows) == [0.35, 0.4, 0.45, 0.5]
         assert json.loads((root / "result.json").read_text())["points"] == 4
+
+
+def test_progress_total_drops_the_grid_beyond_a_finished_direction(tmp_path):
+    """A sweep's bar counts grid points with an orbit out of those asked for; a direction
+    that ended (ends.json) will find none beyond its furthest point, so the total shrinks
+    by those and a finished sweep reads 100 % (the full map used to end at 47 %)."""
+    from hopleg_pin.studies.parallel import _Group
+    src = Path(__file__).resolve().parents[1] / "docs" / "studies" / "kv_sweep_case_A.csv"
+    with src.open() as fh:
+        rows = list(csv.DictReader(fh))
+    header = list(rows[0])
+    leaves = {}
+    for name, sign in (("up", 1), ("down", -1)):
+        d = tmp_path / name
+        d.mkdir()
+        with (d / "points.csv").open("w", newline="") as fh:
+            w = csv.DictWriter(fh, header)
+            w.writeheader()
+            w.writerows(r for r in rows if int(r["direction"]) in (0, sign))
+        leaves[name] = d
+    g = _Group(list(leaves.values()), 0.4, -2.0, 2.0, 0.05)
+    found = g.sync()
+    assert g.total == 81 and g.open_total == 81 and found < 81
+    top = max(float(r["value"]) for r in rows)              # 1.13738: grid 0.45 .. 1.1 found
+    (leaves["up"] / "ends.json").write_text(json.dumps({"up": "no orbit beyond"}))
+    assert g.sync() == found and g.open_total == 81 - (32 - int((top - 0.4) / 0.05))
+    (leaves["down"] / "ends.json").write_text(json.dumps({"down": "no orbit beyond"}))
+    g.sync()
+    assert g.open_total == found            # every grid value up to each end has its orbit

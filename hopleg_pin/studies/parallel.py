@@ -40,6 +40,7 @@ import ctypes
 import dataclasses
 import inspect
 import io
+import json
 import math
 import os
 import shutil
@@ -342,8 +343,9 @@ def make_runner(workers: int | None = None, scheduler: str | None = None,
 @dataclass(frozen=True)
 class Progress:
     """Counts of a running study, for a progress bar: grid points with an orbit so far out
-    of the grid points asked for (``points_total`` grows when a map's columns are known),
-    and finished tasks."""
+    of the grid points asked for (``points_total`` grows when a map's columns are known and
+    shrinks by the grid beyond the end of each finished direction, so a finished study
+    reads 100 %), and finished tasks."""
 
     stage: str
     points_done: int
@@ -394,25 +396,50 @@ class _Group:
                  combined: PointStore | None = None):
         self.leaves, self.v0, self.step = list(leaves), v0, step
         self.total = grid_size(v0, lo, hi, step)
+        self.open_total = self.total    # less the grid beyond the end of a finished direction
+        self._counts = {"up": max(int(math.floor((hi - v0) / step + 1e-9)), 0),
+                        "down": max(int(math.floor((v0 - lo) / step + 1e-9)), 0)}
         self.combined = combined
         self._copied: set = set()
         self._lock = threading.Lock()
         if combined is not None:
             self._copied = {_key(p) for p in read_points(combined.dir)}
 
+    def _beyond_ends(self, leaf: Path, points: list[SweepPoint]) -> int:
+        """Grid points beyond the furthest point of the directions ``leaf`` has finished
+        (its ends.json): no orbit was found there, so a progress bar must not wait for
+        them."""
+        try:
+            ends = json.loads((Path(leaf) / "ends.json").read_text())
+        except (OSError, ValueError):
+            return 0
+        n = 0
+        for name, sign in (("up", 1), ("down", -1)):
+            if name not in ends:
+                continue
+            reached = max([0] + [int(math.floor(sign * (p.value - self.v0) / self.step + 1e-6))
+                                 for p in points if p.direction in (0, sign)])
+            n += max(self._counts[name] - reached, 0)
+        return n
+
     def sync(self) -> int:
-        """Grid points found so far (copying new rows into the combined store)."""
+        """Grid points found so far (copying new rows into the combined store); updates
+        ``open_total``, the grid points that may still get an orbit or have one."""
         with self._lock:
             grid = set()
+            beyond = 0
             for leaf in self.leaves:
-                for p in read_points(leaf):
+                points = read_points(leaf)
+                beyond += self._beyond_ends(leaf, points)
+                for p in points:
                     k = (p.value - self.v0) / self.step
                     if abs(k - round(k)) < 1e-6:
                         grid.add(round(k))
                     if self.combined is not None and _key(p) not in self._copied:
                         self.combined.add(p)
                         self._copied.add(_key(p))
-            return min(len(grid), self.total)
+            self.open_total = self.total - beyond
+            return min(len(grid), self.open_total)
 
 
 class _Poller:
@@ -428,7 +455,7 @@ class _Poller:
     def tick(self) -> None:
         done = sum(g.sync() for g in self.groups)
         if self.callback is not None:
-            total = sum(g.total for g in self.groups) + self.extra_total
+            total = sum(g.open_total for g in self.groups) + self.extra_total
             self.callback(Progress(self.stage, done, max(total, done), self.tasks_done,
                                    self.tasks_total))
 
