@@ -381,3 +381,25 @@ def test_progress_total_drops_the_grid_beyond_a_finished_direction(tmp_path):
     (leaves["down"] / "ends.json").write_text(json.dumps({"down": "no orbit beyond"}))
     g.sync()
     assert g.open_total == found            # every grid value up to each end has its orbit
+
+
+def test_progress_total_drops_a_grid_value_a_finished_direction_found_no_orbit_at(tmp_path):
+    """A grid value inside a finished walk's range without an orbit (Newton failed there:
+    B at 1300 J, K_v = -0.7, the full map ended at 218/219) leaves the total too."""
+    from hopleg_pin.studies.parallel import _Group
+    src = Path(__file__).resolve().parents[1] / "docs" / "studies" / "kv_sweep_case_A.csv"
+    with src.open() as fh:
+        rows = list(csv.DictReader(fh))
+    d = tmp_path / "up"
+    d.mkdir()
+    hole = 0.6
+    with (d / "points.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, list(rows[0]))
+        w.writeheader()
+        w.writerows(r for r in rows if int(r["direction"]) in (0, 1)
+                    and abs(float(r["value"]) - hole) > 1e-9 and float(r["value"]) < 1.0 + 1e-9)
+    g = _Group([d], 0.4, 0.4, 1.0, 0.05)
+    found = g.sync()
+    assert g.total == 13 and found == 12          # 0.4 .. 1.0 less the hole at 0.6
+    (d / "ends.json").write_text(json.dumps({"up": "reached 1"}))
+    assert g.sync() == found and g.open_total == found

@@ -396,7 +396,7 @@ class _Group:
                  combined: PointStore | None = None):
         self.leaves, self.v0, self.step = list(leaves), v0, step
         self.total = grid_size(v0, lo, hi, step)
-        self.open_total = self.total    # less the grid beyond the end of a finished direction
+        self.open_total = self.total    # less the grid a finished direction found no orbit at
         self._counts = {"up": max(int(math.floor((hi - v0) / step + 1e-9)), 0),
                         "down": max(int(math.floor((v0 - lo) / step + 1e-9)), 0)}
         self.combined = combined
@@ -405,9 +405,10 @@ class _Group:
         if combined is not None:
             self._copied = {_key(p) for p in read_points(combined.dir)}
 
-    def _beyond_ends(self, leaf: Path, points: list[SweepPoint]) -> int:
-        """Grid points beyond the furthest point of the directions ``leaf`` has finished
-        (its ends.json): no orbit was found there, so a progress bar must not wait for
+    def _not_found(self, leaf: Path, points: list[SweepPoint]) -> int:
+        """Grid points without an orbit on the side of every direction ``leaf`` has
+        finished (its ends.json): beyond its furthest point, or inside its range where
+        Newton found none (B at 1300 J, K_v = -0.7); a progress bar must not wait for
         them."""
         try:
             ends = json.loads((Path(leaf) / "ends.json").read_text())
@@ -417,9 +418,12 @@ class _Group:
         for name, sign in (("up", 1), ("down", -1)):
             if name not in ends:
                 continue
-            reached = max([0] + [int(math.floor(sign * (p.value - self.v0) / self.step + 1e-6))
-                                 for p in points if p.direction in (0, sign)])
-            n += max(self._counts[name] - reached, 0)
+            found = set()
+            for p in points:
+                k = sign * (p.value - self.v0) / self.step
+                if k > 0.5 and abs(k - round(k)) < 1e-6:
+                    found.add(round(k))
+            n += max(self._counts[name] - len(found), 0)
         return n
 
     def sync(self) -> int:
@@ -430,7 +434,7 @@ class _Group:
             beyond = 0
             for leaf in self.leaves:
                 points = read_points(leaf)
-                beyond += self._beyond_ends(leaf, points)
+                beyond += self._not_found(leaf, points)
                 for p in points:
                     k = (p.value - self.v0) / self.step
                     if abs(k - round(k)) < 1e-6:
