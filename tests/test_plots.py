@@ -487,3 +487,20 @@ def test_tune_figures_need_a_tune_run(tmp_path, capsys):
         assert main(["plot", *argv, "--out", str(tmp_path / "o")]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and word in err, err
+
+
+def test_limits_a_few_thousandths_apart_share_one_label():
+    """Fig. 7's labels: A's period doubling, event change and fold at K_v 0.8954-0.8977
+    printed over each other; limits closer than 3 % of the axis share one label."""
+    from hopleg_pin.plots.fig_sweeps import limit_label, limit_label_groups
+    from hopleg_pin.plots.studies import Limit
+    lims = [Limit(0.8977259, "fold", "bracketed"), Limit(0.7732635, "period_doubling", "located"),
+            Limit(0.8954223, "period_doubling", "located"),
+            Limit(0.8954573, "event_change", "located"), Limit(0.9791722, "period_doubling", "located"),
+            Limit(-0.903, "radius_1", "interpolated")]
+    groups = limit_label_groups(lims, span=2.4)
+    assert [[q.value for q in g] for g in groups] == [
+        [-0.903], [0.7732635], [0.8954223, 0.8954573, 0.8977259], [0.9791722]]
+    assert [limit_label(q) for q in groups[2]] == ["0.895 PD", "0.895 event change", "0.898 fold"]
+    assert limit_label(groups[0][0]) == "-0.903"        # interpolated: the value only
+    assert len(limit_label_groups(lims, span=0.001)) == len(lims)  # a zoomed axis: one each

@@ -107,6 +107,30 @@ def _limits_meta(s: SweepData) -> list[dict]:
                  multipliers=[[z.real, z.imag] for z in lim.multipliers]) for lim in s.limits]
 
 
+_SHORT = {"period_doubling": "PD", "neimark_sacker": "NS", "branch_fold": "branch fold",
+          "event_change": "event change"}
+
+
+def limit_label(lim) -> str:
+    """'0.773 PD': the value and, for a located bifurcation, its type in short."""
+    return f"{lim.value:.3f}" + (f" {_SHORT.get(lim.type, lim.type)}"
+                                 if lim.from_bifurcations else "")
+
+
+def limit_label_groups(limits, span: float, min_gap: float = 0.03) -> list[list]:
+    """The limits in order of value, those closer than ``min_gap`` of the axis ``span``
+    to the previous one in one group: one label per group, so that limits a few 1e-3
+    apart (A's period doubling, event change and fold at K_v 0.8954-0.8977) do not print
+    over each other."""
+    groups: list[list] = []
+    for lim in sorted(limits, key=lambda q: q.value):
+        if groups and lim.value - groups[-1][-1].value < min_gap * span:
+            groups[-1].append(lim)
+        else:
+            groups.append([lim])
+    return groups
+
+
 # ---------------------------------------------------------------------- Fig. 7
 def fig7(out: Path, sweep: SweepData, *, source: str = "", svg: bool = True) -> FigureFiles:
     """v against K_v (at the sweep's E0), stable and unstable parts, stability limits."""
@@ -129,9 +153,11 @@ def fig7(out: Path, sweep: SweepData, *, source: str = "", svg: bool = True) -> 
             a.axvline(lim.value, color=c, lw=0.9, ls=":",
                       label=kind if (a is ax and kind not in labelled) else None)
         labelled.add(kind)
-        ax.annotate(f"{lim.value:.3f}" + (f"\n{lim.type}" if lim.from_bifurcations else ""),
-                    xy=(lim.value, ax.get_ylim()[0]), xytext=(2, 4), textcoords="offset points",
-                    rotation=90, fontsize=7, color=c, va="bottom")
+    for group in limit_label_groups(sweep.limits, np.ptp(x) if len(x) else 1.0):
+        c = "tab:red" if any(lim.changes_stability for lim in group) else "0.45"
+        ax.annotate("  ".join(limit_label(lim) for lim in group),
+                    xy=(group[0].value, ax.get_ylim()[0]), xytext=(2, 4),
+                    textcoords="offset points", rotation=90, fontsize=7, color=c, va="bottom")
     kv0 = p.control.Kv if math.isnan(sweep.start_value) else sweep.start_value
     i0 = int(np.argmin(np.abs(x - kv0)))
     if abs(x[i0] - kv0) < 1e-9:
