@@ -405,25 +405,19 @@ class _Group:
         if combined is not None:
             self._copied = {_key(p) for p in read_points(combined.dir)}
 
-    def _not_found(self, leaf: Path, points: list[SweepPoint]) -> int:
+    def _not_found(self, leaf: Path, found: set[int]) -> int:
         """Grid points without an orbit on the side of every direction ``leaf`` has
-        finished (its ends.json): beyond its furthest point, or inside its range where
-        Newton found none (B at 1300 J, K_v = -0.7); a progress bar must not wait for
-        them."""
+        finished (its ends.json; ``found``: the grid indices of its orbits): beyond its
+        furthest point, or inside its range where Newton found none (B at 1300 J,
+        K_v = -0.7); a progress bar must not wait for them."""
         try:
             ends = json.loads((Path(leaf) / "ends.json").read_text())
         except (OSError, ValueError):
             return 0
         n = 0
         for name, sign in (("up", 1), ("down", -1)):
-            if name not in ends:
-                continue
-            found = set()
-            for p in points:
-                k = sign * (p.value - self.v0) / self.step
-                if k > 0.5 and abs(k - round(k)) < 1e-6:
-                    found.add(round(k))
-            n += max(self._counts[name] - len(found), 0)
+            if name in ends:
+                n += max(self._counts[name] - sum(sign * k > 0 for k in found), 0)
         return n
 
     def sync(self) -> int:
@@ -433,15 +427,16 @@ class _Group:
             grid = set()
             beyond = 0
             for leaf in self.leaves:
-                points = read_points(leaf)
-                beyond += self._not_found(leaf, points)
-                for p in points:
+                mine = set()
+                for p in read_points(leaf):
                     k = (p.value - self.v0) / self.step
                     if abs(k - round(k)) < 1e-6:
-                        grid.add(round(k))
+                        mine.add(round(k))
                     if self.combined is not None and _key(p) not in self._copied:
                         self.combined.add(p)
                         self._copied.add(_key(p))
+                beyond += self._not_found(leaf, mine)
+                grid |= mine
             self.open_total = self.total - beyond
             return min(len(grid), self.open_total)
 
