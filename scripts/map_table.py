@@ -4,9 +4,10 @@
     python scripts/map_table.py runs/map                    # a map's --out store
 
 reads the map's summary (MAP.json, or DIR/map.json of a store) and its orbits (MAP.csv, one
-per row with E0 and Kv, or the store's DIR/col_NNN/points.csv) and prints a markdown table: per E0 column the orbits, the K_v reached, the
-stable K_v ranges, the located bifurcations, where v = 0, the stable and feasible
-(min z_B > 0) stretches and the velocities of the stable orbits.
+per row with E0 and Kv, or the store's DIR/col_NNN/points.csv) and prints a markdown table:
+per E0 column the orbits, the K_v reached, the stable K_v ranges, the located bifurcations,
+where v = 0, the stable and feasible (min z_B > 0) K_v ranges (runs along the branch, as
+`stable_ranges`) and the velocities of the stable orbits.
 """
 from __future__ import annotations
 
@@ -15,24 +16,10 @@ import csv
 import json
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
-ABBREV = {"fold": "fold", "period_doubling": "PD", "neimark_sacker": "NS",
-          "branch_fold": "branch fold", "event_change": "event change"}
-
-
-def _runs(rows, keep) -> list[tuple[float, float]]:
-    """Contiguous stretches of K_v (rows sorted by K_v) where keep(row) holds."""
-    runs, start, last = [], None, None
-    for r in rows:
-        if keep(r):
-            start = r["Kv"] if start is None else start
-            last = r["Kv"]
-        elif start is not None:
-            runs.append((start, last))
-            start = None
-    if start is not None:
-        runs.append((start, last))
-    return runs
+from hopleg_pin.plots.studies import SHORT_TYPE, branch_order
+from hopleg_pin.studies.stability_map import stable_ranges
 
 
 def _distinct(bifurcations) -> list[dict]:
@@ -47,30 +34,28 @@ def _fmt_ranges(ranges) -> str:
     return " and ".join(f"[{lo:+.4f}, {hi:+.4f}]" for lo, hi in ranges) or "none"
 
 
-def _row(r: dict, kv: str) -> dict:
-    return {"Kv": float(r[kv]), "stable": r["stable"] in ("1", "True", "true"),
-            "v": float(r["mean_velocity"]), "zB": float(r["min_ankle_height"])}
+def _orbits(rows: list[dict], kv: str) -> list[SimpleNamespace]:
+    """One column's orbits along its branch (a fold's two sheets stay apart)."""
+    return [SimpleNamespace(value=float(r[kv]), stable=r["stable"] in ("1", "True", "true"),
+                            v=float(r["mean_velocity"]), zB=float(r["min_ankle_height"]))
+            for r in branch_order(rows, kv)]
 
 
-def column_rows(csv_path: Path) -> dict[float, list[dict]]:
-    """The orbits of a flattened map CSV (columns E0, Kv, ...), by E0."""
-    cols: dict[float, list[dict]] = {}
+def column_rows(csv_path: Path) -> dict[float, list[SimpleNamespace]]:
+    """The orbits of a flattened map CSV (columns E0, Kv, direction, ...), by E0."""
+    raw: dict[float, list[dict]] = {}
     with open(csv_path, newline="") as fh:
         for r in csv.DictReader(fh):
-            cols.setdefault(float(r["E0"]), []).append(_row(r, "Kv"))
-    for rows in cols.values():
-        rows.sort(key=lambda r: r["Kv"])
-    return cols
+            raw.setdefault(float(r["E0"]), []).append(r)
+    return {e0: _orbits(rows, "Kv") for e0, rows in raw.items()}
 
 
-def store_rows(store: Path, summary: dict) -> dict[float, list[dict]]:
+def store_rows(store: Path, summary: dict) -> dict[float, list[SimpleNamespace]]:
     """The orbits of a map's --out store: column i of the summary is DIR/col_iii."""
-    cols: dict[float, list[dict]] = {}
+    cols = {}
     for i, c in enumerate(summary["columns"]):
         with open(store / f"col_{i:03d}" / "points.csv", newline="") as fh:
-            cols[float(c["x"])] = [_row(r, "value") for r in csv.DictReader(fh)]
-    for rows in cols.values():
-        rows.sort(key=lambda r: r["Kv"])
+            cols[float(c["x"])] = _orbits(list(csv.DictReader(fh)), "value")
     return cols
 
 
@@ -81,11 +66,12 @@ def table(summary: dict, cols: dict[float, list[dict]]) -> str:
     for c in summary["columns"]:
         rows = cols.get(float(c["x"]), [])
         lo, hi = c["value_range"]
-        bif = ", ".join(f"{b['value']:+.4f} {ABBREV.get(b['type'], b['type'])}"
+        bif = ", ".join(f"{b['value']:+.4f} {SHORT_TYPE.get(b['type'], b['type'])}"
                         for b in _distinct(c["bifurcations"]))
         zero = ", ".join(f"{z:+.4f}" for z in c["zero_velocity"]) or "-"
-        feasible = _fmt_ranges(_runs(rows, lambda r: r["stable"] and r["zB"] > 0))
-        vs = [r["v"] for r in rows if r["stable"]]
+        feasible = _fmt_ranges(stable_ranges(
+            [SimpleNamespace(value=r.value, stable=r.stable and r.zB > 0) for r in rows]))
+        vs = [r.v for r in rows if r.stable]
         v = f"{min(vs):+.2f} ... {max(vs):+.2f}" if vs else "-"
         out.append(f"| {c['x']:g} | {len(rows)} | {lo:+.4f} ... {hi:+.4f} "
                    f"| {_fmt_ranges(c['stable_ranges'])} | {bif or '-'} | {zero} "

@@ -42,12 +42,21 @@ def test_stored_map_table_counts_orbits_and_lists_located_bifurcations_once():
             for x in c["bifurcations"])
 
 
-def test_runs_split_at_every_row_that_fails():
+def test_feasible_ranges_run_along_the_branch_and_split_where_a_row_fails():
+    """Sorted by K_v, a fold's second sheet (unstable, K_v = 0.15 between 0.1 and 0.2 of
+    the first) would cut the feasible stretch [0, 0.2] in two; along the branch it does
+    not. A failing row on the branch (-0.1: unstable) does split."""
     mt = _load()
-    rows = [{"Kv": k, "ok": ok} for k, ok in
-            [(-0.3, True), (-0.2, True), (-0.1, False), (0.0, True), (0.1, False), (0.2, True)]]
-    assert mt._runs(rows, lambda r: r["ok"]) == [(-0.3, -0.2), (0.0, 0.0), (0.2, 0.2)]
-    assert mt._runs(rows, lambda r: False) == []
+    raw = [(0.0, 0, 1, 0.01), (0.1, 1, 1, 0.01), (0.2, 1, 1, 0.01), (0.15, 1, 0, 0.01),
+           (-0.1, -1, 0, 0.01), (-0.2, -1, 1, 0.01), (-0.3, -1, 1, -0.01)]
+    rows = [dict(Kv=str(k), direction=str(d), stable=str(st), mean_velocity="0",
+                 min_ankle_height=str(z)) for k, d, st, z in raw]
+    orbits = mt._orbits(rows, "Kv")
+    assert [o.value for o in orbits] == [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.15]
+    summary = dict(columns=[dict(x=500.0, value_range=[-0.3, 0.2], stable_ranges=[],
+                                 bifurcations=[], zero_velocity=[])])
+    line = mt.table(summary, {500.0: orbits}).splitlines()[2]
+    assert _cells(line)[6] == "[-0.2000, -0.2000] and [+0.0000, +0.2000]"
 
 
 def test_a_store_directory_gives_the_same_table_as_the_flattened_files(tmp_path):

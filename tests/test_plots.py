@@ -195,12 +195,12 @@ def test_fig7_reads_located_bifurcations_from_a_sweep_store(tmp_path):
 
 
 def test_branch_order_keeps_a_fold_in_one_curve():
-    from hopleg_pin.plots.studies import _branch_order
+    from hopleg_pin.plots.studies import branch_order
     rows = [dict(value=v, direction=d) for v, d in
             ((0.0, 0), (0.1, 1), (0.2, 1), (0.15, 1), (-0.1, -1), (-0.2, -1))]
-    assert [r["value"] for r in _branch_order(rows, "value")] == [-0.2, -0.1, 0.0, 0.1, 0.2,
+    assert [r["value"] for r in branch_order(rows, "value")] == [-0.2, -0.1, 0.0, 0.1, 0.2,
                                                                   0.15]
-    assert [r["value"] for r in _branch_order([dict(value="0.3"), dict(value="-1")],
+    assert [r["value"] for r in branch_order([dict(value="0.3"), dict(value="-1")],
                                               "value")] == ["-1", "0.3"]
     s = load_sweep(STUDIES / "kv_sweep_case_A")      # no fold: branch order is sorted
     assert np.all(np.diff(s.values) > 0)

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .common import COLORS, FigureFiles, PlotError, new_figure, write_figure
-from .studies import Limit, MapData, SweepData
+from .studies import SHORT_TYPE, Limit, MapData, SweepData
 
 __all__ = ["fig7", "fig9", "fig10", "stability_runs", "params_of", "standing_energy"]
 
@@ -107,13 +107,9 @@ def _limits_meta(s: SweepData) -> list[dict]:
                  multipliers=[[z.real, z.imag] for z in lim.multipliers]) for lim in s.limits]
 
 
-_SHORT = {"period_doubling": "PD", "neimark_sacker": "NS", "branch_fold": "branch fold",
-          "event_change": "event change"}
-
-
 def limit_label(lim) -> str:
     """'0.773 PD': the value and, for a located bifurcation, its type in short."""
-    return f"{lim.value:.3f}" + (f" {_SHORT.get(lim.type, lim.type)}"
+    return f"{lim.value:.3f}" + (f" {SHORT_TYPE.get(lim.type, lim.type)}"
                                  if lim.from_bifurcations else "")
 
 

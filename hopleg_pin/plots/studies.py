@@ -59,6 +59,9 @@ STUDIES = {
 
 #: bifurcation types of the walker that do not change stability (drawn, but not as limits)
 NOT_STABILITY = frozenset({"event_change"})
+#: the bifurcation types as labels and tables print them
+SHORT_TYPE = {"fold": "fold", "period_doubling": "PD", "neimark_sacker": "NS",
+              "branch_fold": "branch fold", "event_change": "event change"}
 
 
 @dataclass(frozen=True)
@@ -86,7 +89,7 @@ class Limit:
 class SweepData:
     """A one-parameter study: per orbit the parameter value, stability, spectral radius and
     indicators (SI units; ``theta_r_range_deg`` in degrees), in branch order (see
-    :func:`_branch_order`; sorted by value when the branch does not fold)."""
+    :func:`branch_order`; sorted by value when the branch does not fold)."""
 
     path: str
     values: np.ndarray
@@ -187,7 +190,7 @@ def _sweep_from_rows(rows: list[dict], value_key: str, summary: dict, source: st
                         f"written by hopleg sweep (columns value, stable, spectral_radius, "
                         f"{', '.join(INDICATORS)})")
     try:
-        rows = _branch_order([r for r in rows if r.get(value_key) not in (None, "")],
+        rows = branch_order([r for r in rows if r.get(value_key) not in (None, "")],
                              value_key)
         values = np.array([float(r[value_key]) for r in rows])
         stable = np.array([bool(int(float(r["stable"]))) for r in rows])
@@ -211,7 +214,7 @@ def _sweep_from_rows(rows: list[dict], value_key: str, summary: dict, source: st
                      summary.get("ends", {}) if summary else {})
 
 
-def _branch_order(rows: list[dict], value_key: str) -> list[dict]:
+def branch_order(rows: list[dict], value_key: str) -> list[dict]:
     """Rows along the branch: with a ``direction`` column (+1 up, -1 down, 0 the start; each
     direction in walk order, as a sweep store appends them) the down walk reversed, the
     start, the up walk, so that a branch folding back in the parameter stays one curve;
