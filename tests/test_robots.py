@@ -258,6 +258,13 @@ def test_a_section_event_that_never_happens_within_the_time_limit_is_a_status():
      ["model.start_steps", ">= 1"]),
     ((('controller = "none"', 'controller = "none"\nindicators = "math:pi"'),),
      ["model.indicators", "not a function"]),
+    ((("hip = 10.0", "hips = 10.0"),), ["model.mass", "'hips'", "leg_1"]),
+    ((("hip = 10.0", "hip = -1.0"),), ["model.mass.hip", ">= 0 kg"]),
+    ((("hip = 10.0", 'hip = "ten"'),), ["model.mass.hip", "'ten'"]),
+    ((('leg = { links = ["leg_1", "leg_2"], kg = 5.0 }', 'leg = { links = ["leg_1"] }'),),
+     ["model.mass.leg", "kg = mass"]),
+    ((('leg = { links = ["leg_1", "leg_2"], kg = 5.0 }',
+       'leg = { links = ["leg_1", "hip"], kg = 5.0 }'),), ["model.mass", "named twice"]),
 ])
 def test_a_wrong_value_is_one_error_naming_file_and_key(tmp_path, edit, words):
     f = _write(tmp_path, edit)
@@ -270,6 +277,31 @@ def test_a_wrong_value_is_one_error_naming_file_and_key(tmp_path, edit, words):
     assert "\n" not in msg and str(f) in msg, msg
     for w in words:
         assert w in msg, msg
+
+
+def test_the_mass_table_sets_the_mass_ratio_as_the_independent_model_has_it():
+    """--set model.mass.hip=20 (m_H / m = 4): the gait at 3 degrees downhill agrees with
+    the independent two-link model at m_H = 20 (reached there by natural continuation in
+    m_H from the paper's 10), and the URDF's 10 kg written as 10 changes nothing."""
+    from reference import compass_gait as ref
+    gamma = math.radians(3.0)
+    z = None
+    for mh in (10.0, 13.0, 16.0, 20.0):
+        z, _, _ = ref.fixed_point(gamma, z_guess=z, p=ref.Params(m_H=mh))
+    p20 = ref.Params(m_H=20.0)
+    ind = ref.indicators(z, gamma, p=p20)
+    mu = ref.multipliers(ref.jacobian_variational(z, gamma, p=p20))
+    base = _at(COMPASS, -3.0)
+    g = start_gait(replace_path(base, "model.mass.hip", 20.0)).orbit
+    assert g.converged and g.step["period"] == pytest.approx(ind.T, rel=1e-6)
+    assert g.step["step_length"] == pytest.approx(ind.step_length, rel=1e-6)
+    np.testing.assert_allclose(np.sort_complex(g.nontrivial), np.sort_complex(mu), atol=1e-4)
+    assert WalkerSystem(replace_path(base, "model.mass.hip", 20.0)).body.total_mass == \
+        pytest.approx(30.0)
+    m_urdf = WalkerSystem(base).body.model           # the URDF's masses as the table's
+    ref_model = pin.buildModelFromUrdf(str(base.urdf_path))
+    for a, b in zip(m_urdf.inertias, ref_model.inertias):
+        np.testing.assert_allclose(a.matrix(), b.matrix(), atol=1e-14)
 
 
 def test_set_takes_a_whole_number_for_a_count():

@@ -24,6 +24,14 @@ return map.
     leg_1 = { from = "leg_2" }
     leg_2 = { from = "leg_1" }
 
+    [model.mass]                        # optional, kg: replaces the URDF's link masses
+    hip = 10.0                          # the link named hip
+    leg = { links = ["leg_1", "leg_2"], kg = 5.0 }   # a group: one value for both legs
+
+A mass replaces the link's URDF mass with its centre of mass kept and its inertia scaled by
+the same ratio (the radius of gyration kept), so ``--set model.mass.hip=20`` changes the
+compass gait's mass ratio m_H / m.
+
 All lengths in m, angles in rad inside the code (``offset_deg`` in the file).
 """
 
@@ -94,6 +102,11 @@ class RobotDescription:
         "velocities from its being pinned", default=())
     start_steps: int = _m("steps simulated from the start before Newton", "1", 1, None,
                           default=30)
+    mass: Any = _m("link masses that replace the URDF's (kg): a table of name = kg, each name "
+                   "one link or a group of links (``model.mass.NAME`` for --set)",
+                   default=None)
+    mass_links: tuple[tuple[str, tuple[str, ...]], ...] = _m(
+        "the links each name of ``mass`` sets", default=())
 
 
 @dataclass(frozen=True)
@@ -131,6 +144,12 @@ class RobotParams:
         for path, value in self.cases[name].items():
             p = replace_path(p, path, value)
         return p
+
+    def link_masses(self) -> dict[str, float]:
+        """The masses that replace the URDF's, link by link [kg]."""
+        m = self.model
+        return {link: float(getattr(m.mass, name)) for name, group in m.mass_links
+                for link in group}
 
     @property
     def urdf_path(self) -> Path:
@@ -217,6 +236,43 @@ def _start(table: Any, src: str) -> tuple[tuple[str, float, float], ...]:
     return tuple(out)
 
 
+def _mass(table: Any, src: str):
+    """(a frozen table of name -> kg that --set reaches, the links of each name)."""
+    if table is None:
+        return None, ()
+    if not isinstance(table, Mapping) or not table:
+        raise RobotError(f"{src}: model.mass: got {table!r}; allowed: a table of link = kg "
+                         f"or name = {{ links = [link, ...], kg = mass }}")
+    fields, values, links = [], {}, []
+    for name, spec in table.items():
+        key = f"model.mass.{name}"
+        if isinstance(spec, Mapping):
+            extra = set(spec) - {"links", "kg"}
+            group = spec.get("links")
+            if extra or "kg" not in spec or not (isinstance(group, list) and group and all(
+                    isinstance(g, str) and g for g in group)):
+                raise RobotError(f"{src}: {key}: got {spec!r}; allowed: {{ links = [link, "
+                                 f"...], kg = mass }}")
+            kg, group = spec["kg"], tuple(group)
+        else:
+            kg, group = spec, (name,)
+        kg = _number(kg, key, src)
+        if kg < 0:
+            raise RobotError(f"{src}: {key}: got {kg!r}; allowed: a mass >= 0 kg")
+        if not name.isidentifier():
+            raise RobotError(f"{src}: {key}: the name {name!r} is no identifier; allowed: "
+                             f"letters, digits and _ (it is a --set path)")
+        fields.append((name, float, _m(f"mass of {', '.join(group)}", "kg", 0.0, None)))
+        values[name] = kg
+        links.append((name, group))
+    seen = [g for _, group in links for g in group]
+    if len(set(seen)) != len(seen):
+        raise RobotError(f"{src}: model.mass: a link is named twice ({', '.join(seen)}); "
+                         f"allowed: each link in one entry")
+    cls = dataclasses.make_dataclass("Mass", fields, frozen=True)
+    return cls(**values), tuple(links)
+
+
 def _count(v: Any, key: str, src: str) -> int:
     if isinstance(v, bool) or not isinstance(v, int) or v < 1:
         raise RobotError(f"{src}: {key}: got {v!r}; allowed: a whole number >= 1")
@@ -227,7 +283,7 @@ def robot_from_dict(data: Mapping, source: str) -> RobotParams:
     m = data.get("model")
     if not isinstance(m, Mapping):
         raise RobotError(f"{source}: [model]: missing; allowed: a table describing the robot")
-    allowed = {f.name for f in dataclasses.fields(RobotDescription)}
+    allowed = {f.name for f in dataclasses.fields(RobotDescription)} - {"mass_links"}
     for key in m:
         if key not in allowed:
             raise RobotError(f"{source}: model.{key}: unknown key; allowed: "
@@ -250,7 +306,8 @@ def robot_from_dict(data: Mapping, source: str) -> RobotParams:
         controller=m.get("controller", "none"), ahead_by=float(ahead),
         section=m.get("section", "strike"), indicators=m.get("indicators", "steps"),
         start=_start(m.get("start", {}), source),
-        start_steps=_count(m.get("start_steps", 30), "model.start_steps", source))
+        start_steps=_count(m.get("start_steps", 30), "model.start_steps", source),
+        **dict(zip(("mass", "mass_links"), _mass(m.get("mass"), source))))
     for key in ("controller", "section", "indicators"):
         if not isinstance(getattr(desc, key), str):
             raise RobotError(f"{source}: model.{key}: got {getattr(desc, key)!r}; allowed: a "

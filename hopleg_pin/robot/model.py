@@ -27,6 +27,37 @@ def _is_prismatic(shortname: str) -> bool:
     return shortname.startswith("JointModelP") and "Planar" not in shortname
 
 
+def _with_masses(path: Path, masses: dict[str, float], source: str) -> str:
+    """The URDF text with the named links' masses replaced, their inertias scaled by the
+    same ratio (a link of zero mass gets a point mass at its inertial origin)."""
+    import xml.etree.ElementTree as ET
+    try:
+        root = ET.parse(path).getroot()
+    except ET.ParseError as e:
+        raise RuntimeError(str(e)) from None
+    links = {ln.get("name"): ln for ln in root.iter("link")}
+    for name, kg in masses.items():
+        if name not in links:
+            raise RobotError(f"{source}: model.mass: link {name!r} is not in {path.name}; "
+                             f"allowed: {', '.join(n for n in links if n)}")
+        inertial = links[name].find("inertial")
+        if inertial is None:
+            inertial = ET.SubElement(links[name], "inertial")
+            ET.SubElement(inertial, "origin", xyz="0 0 0")
+        mass = inertial.find("mass")
+        if mass is None:
+            mass = ET.SubElement(inertial, "mass", value="0")
+        old = float(mass.get("value", "0"))
+        mass.set("value", repr(kg))
+        inertia = inertial.find("inertia")
+        if inertia is None:
+            inertia = ET.SubElement(inertial, "inertia", **{k: "0" for k in (
+                "ixx", "ixy", "ixz", "iyy", "iyz", "izz")})
+        for k, v in inertia.attrib.items():
+            inertia.set(k, repr(float(v) * kg / old) if old > 0 else "0")
+    return ET.tostring(root, encoding="unicode")
+
+
 class RigidModel:
     """The Pinocchio model of a robot description, with its contacts and ground."""
 
@@ -37,7 +68,9 @@ class RigidModel:
             raise RobotError(f"{params.source}: model.urdf: {str(path)!r} does not exist; "
                              f"allowed: a URDF file (a path relative to the TOML file)")
         try:
-            self.model = pin.buildModelFromUrdf(str(path))
+            masses = params.link_masses()
+            self.model = (pin.buildModelFromXML(_with_masses(path, masses, params.source))
+                          if masses else pin.buildModelFromUrdf(str(path)))
         except (RuntimeError, ValueError) as e:
             first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise RobotError(f"{params.source}: model.urdf: {str(path)!r} does not parse "
