@@ -34,6 +34,9 @@ def run(args) -> int:
     from ..studies.stability_map import render, stability_map
     from ..studies.walk_in import walk_into_range
 
+    from . import robot
+    if robot.is_robot(args):   # a robot description: the generic machinery
+        return robot.map_(args)
     p = params_from_args(args)
     check_range(p, "--x", args.x, *args.x_range, names=("--x-range LO", "HI", "STEP"))
     check_range(p, "--y", args.y, *args.y_range, names=("--y-range LO", "HI", "STEP"))

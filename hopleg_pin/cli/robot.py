@@ -9,9 +9,10 @@ import dataclasses
 import json
 import math
 
+from ..errors import InputError
 from .common import CliError, HopBar, jsonable, out_dir, say, set_overrides, write_atomic
 
-__all__ = ["is_robot", "robot_params", "orbit", "simulate", "sweep"]
+__all__ = ["is_robot", "robot_params", "orbit", "simulate", "sweep", "map_"]
 
 
 def is_robot(args) -> bool:
@@ -213,4 +214,64 @@ def sweep(args) -> int:
     for b in res.bifurcations:
         print(f"bifurcation: {b['type']} at {args.param} = {b['value']:.7g} "
               f"({'located' if b['located'] else 'bracketed'}, walking {b['direction']})")
+    return 0
+
+
+def _in_range(p, opt: str, path: str, lo: float, hi: float, step: float, names) -> float:
+    """The range checked as for a sweep, with the description's own value inside it (a
+    robot's study starts from its own parameter values)."""
+    from .sweep import check_range
+    v0 = check_range(p, opt, path, lo, hi, step, names=names)
+    if not lo - 1e-9 <= v0 <= hi + 1e-9:
+        raise CliError(f"{names[0].split()[0]}: the description's {path} = {v0:g} is outside "
+                       f"[{lo:g}, {hi:g}]; allowed: a range that contains it (or --set "
+                       f"{path}=VALUE inside the range)")
+    return v0
+
+
+def map_(args) -> int:
+    """``hopleg map`` for a robot: a y sweep from every orbit of an x sweep."""
+    from ..robot.start import start_gait
+    from ..studies.gait_map import check_map_dir, gait_map, render_gait_map
+    from .common import interrupted
+    from .workers import ProgressBar, runner_from_args
+    p = robot_params(args)
+    if args.x == args.y:
+        raise CliError(f"--x and --y: both {args.x!r}; allowed: two different parameters")
+    _in_range(p, "--x", args.x, *args.x_range, names=("--x-range LO", "HI", "STEP"))
+    _in_range(p, "--y", args.y, *args.y_range, names=("--y-range LO", "HI", "STEP"))
+    guess = _guess(args, p)
+    runner = runner_from_args(args)     # a scheduler is reached before anything is written
+    out = None
+    try:
+        with runner:
+            out = out_dir(args.out)
+            overrides = set_overrides(getattr(args, "set", None))
+            try:
+                check_map_dir(out, args.config, getattr(args, "case", None), overrides,
+                              args.x, tuple(args.x_range), args.y, tuple(args.y_range))
+            except InputError as e:
+                raise CliError(str(e)) from None
+            st = start_gait(p, analyse=False, guess=guess, progress=say)
+            if not st.converged:
+                raise CliError(f"no gait at the start parameters ({st.message})")
+            with ProgressBar("map") as bar:
+                m = gait_map(args.config, getattr(args, "case", None), overrides, args.x,
+                             tuple(args.x_range), args.y, tuple(args.y_range),
+                             st.orbit.touchdown_state, out=out, runner=runner,
+                             progress=bar.write, counts=bar.hop)
+    except KeyboardInterrupt:
+        return interrupted("map", out, "the columns")
+    s = dict(m.summary(), status="completed", robot=p.model.name, route=st.route)
+    if out is not None:
+        write_atomic(out / "map.json", json.dumps(jsonable(s), indent=2))
+    if args.json:
+        print(json.dumps(jsonable(s), indent=2))
+        return 0
+    print(render_gait_map(m))
+    for c in s["columns"]:
+        bifs = "; ".join(f"{b['type']} at {b['value']:.6g}" for b in c["bifurcations"]) \
+            or "none"
+        ranges = ", ".join(f"[{a:g}, {b:g}]" for a, b in c["stable_ranges"]) or "none"
+        print(f"{m.x_path} = {c['x']:g}: stable on the grid in {ranges}; bifurcations: {bifs}")
     return 0
