@@ -12,7 +12,7 @@ import math
 from ..errors import InputError
 from .common import CliError, HopBar, jsonable, out_dir, say, set_overrides, write_atomic
 
-__all__ = ["is_robot", "robot_params", "orbit", "simulate", "sweep", "map_"]
+__all__ = ["is_robot", "robot_params", "orbit", "simulate", "sweep", "map_", "tune"]
 
 
 def is_robot(args) -> bool:
@@ -275,3 +275,48 @@ def map_(args) -> int:
         ranges = ", ".join(f"[{a:g}, {b:g}]" for a, b in c["stable_ranges"]) or "none"
         print(f"{m.x_path} = {c['x']:g}: stable on the grid in {ranges}; bifurcations: {bifs}")
     return 0
+
+
+def tune(args) -> int:
+    """``hopleg tune`` for a robot: a cost of its gait minimised over description
+    parameters under the stability constraint (the leg's optimisers and store)."""
+    import numpy as np
+
+    from ..robot.start import start_gait
+    from ..studies.costs import parse_constraints, parse_cost
+    from ..studies.gait_tuning import STEP_VALUE_NAMES, GaitEvaluator, gait_values
+    from ..studies.parallel import make_runner
+    from .common import interrupted
+    from .tune import baseline_failed, checked_options, optimise
+    p = robot_params(args)
+    paths, x0, lo, hi, costs_text = checked_options(args, p)
+    if any("stable_kv_width" in c for c in costs_text):
+        raise CliError("--cost stable_kv_width: the leg's K_v sweep; allowed for a robot: "
+                       "a value of its gait (" + ", ".join(STEP_VALUE_NAMES) + ")")
+    method = args.method or "slsqp"
+    overrides = set_overrides(getattr(args, "set", None))
+    case = getattr(args, "case", None)
+
+    def objective_of(names):
+        return ([parse_cost(c, tuple(names)) for c in costs_text],
+                parse_constraints(args.constraint, tuple(names)))
+    if p.model.indicators == "steps":
+        objective_of(STEP_VALUE_NAMES)       # a bad cost is refused before any work
+    runner = make_runner(args.workers, args.scheduler)
+    out = None
+    try:
+        with runner:
+            out = out_dir(args.out)
+            if runner.workers > 1:
+                say(f"tune: independent evaluations on {runner.description}")
+            st = start_gait(p, progress=say)
+            if not st.converged:
+                return baseline_failed(args, st.message)
+            names = tuple(gait_values(st.orbit))
+            costs, constraints = objective_of(names)
+            ev = GaitEvaluator(args.config, case, overrides, paths, st.orbit.touchdown_state,
+                               np.array(hi) - np.array(lo), names, progress=say)
+            return optimise(args, ev, costs, constraints, paths, x0, lo, hi, method, runner,
+                            out, state_dim=len(st.orbit.touchdown_state))
+    except KeyboardInterrupt:
+        return interrupted("tune", out, "the evaluations")

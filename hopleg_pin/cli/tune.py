@@ -20,6 +20,8 @@ _ROWS = (("spectral radius", "spectral_radius", 1, "", "{:.4f}"),
          ("CMSKE T_c", "cmske", 1, "J", "{:.3f}"),
          ("cost of transport", "cost_of_transport", 1, "", "{:.4f}"),
          ("period", "period", 1, "s", "{:.4f}"),
+         ("step length", "step_length", 1, "m", "{:.4f}"),
+         ("energy lost at impact", "energy_lost_at_impact", 1, "J", "{:.4f}"),
          ("flight fraction", "flight_fraction", 1, "", "{:.4f}"),
          ("apex height z_A", "apex_height", 1, "m", "{:.4f}"),
          ("min ankle height z_B", "min_ankle_height", 1, "m", "{:+.5f}"),
@@ -120,12 +122,11 @@ def _kv_range(text):
     return lo, hi, step
 
 
-def run(args) -> int:
+def checked_options(args, p):
+    """(paths, x0, lo, hi, costs_text) of the options, checked before any work (the leg's
+    and a robot's tune alike)."""
     from ..params import replace_path
-    from ..studies.parallel import make_runner
     from ..studies.sensitivity import check_path
-
-    p = params_from_args(args)
     paths = [s.strip() for s in args.vary.split(",") if s.strip()]
     if not paths or len(set(paths)) != len(paths):
         raise CliError(f"--vary {args.vary!r}: allowed: distinct dotted paths, e.g. "
@@ -140,6 +141,19 @@ def run(args) -> int:
     costs_text = args.pareto.split(",") if args.pareto else [args.cost]
     if args.pareto and len(costs_text) != 2:
         raise CliError(f"--pareto {args.pareto!r}: allowed: two costs, e.g. speed,cmske_ratio")
+    if args.workers < 1:
+        raise CliError(f"--workers {args.workers}: allowed: an integer >= 1")
+    return paths, x0, lo, hi, costs_text
+
+
+def run(args) -> int:
+    from ..studies.parallel import make_runner
+    from . import robot
+    if robot.is_robot(args):   # a robot description: its gait
+        return robot.tune(args)
+
+    p = params_from_args(args)
+    paths, x0, lo, hi, costs_text = checked_options(args, p)
     width = "stable_kv_width" in ",".join(costs_text)
     if width and args.pareto:
         raise CliError("--pareto: stable_kv_width is not available in a Pareto scan")
@@ -147,8 +161,6 @@ def run(args) -> int:
     if width and method == "slsqp":
         raise CliError("--method slsqp: stable_kv_width has no gradient; allowed: "
                        "nelder-mead or cobyla")
-    if args.workers < 1:
-        raise CliError(f"--workers {args.workers}: allowed: an integer >= 1")
     runner = make_runner(args.workers, args.scheduler)   # a scheduler is reached first
     out = None
     try:
@@ -167,8 +179,7 @@ def _run(args, p, paths, x0, lo, hi, costs_text, width, method, runner, out) -> 
     from ..params import replace_path
     from ..studies.costs import parse_constraints, parse_cost
     from ..studies.start import start_orbit
-    from ..studies.tuning import (EvaluationStore, Objective, OrbitEvaluator,
-                                  StableWidthEvaluator, minimise, pareto_scan)
+    from ..studies.tuning import OrbitEvaluator, StableWidthEvaluator
 
     span = np.array(hi) - np.array(lo)
     common = dict(progress=say)
@@ -182,18 +193,41 @@ def _run(args, p, paths, x0, lo, hi, costs_text, width, method, runner, out) -> 
 
     start = start_orbit(p, args.case, analyse=False, progress=say)
     if not start.converged:
-        fail = dict(status="baseline_failed", message=start.message, evaluations=0,
-                    baseline=None, best=None)
-        print(json.dumps(jsonable(fail), indent=2) if args.json else
-              f"status: baseline_failed\n{start.message}")
-        return 1
+        return baseline_failed(args, start.message)
     td = start.orbit.touchdown_state
     if width:
         ev = StableWidthEvaluator(p, paths, td, span, kv_lo=kv_lo, kv_hi=kv_hi,
                                   kv_step=kv_step, **common)
     else:
         ev = OrbitEvaluator(p, paths, td, span, **common)
-    store = EvaluationStore(out, ev.meta(), paths, ev.value_names) if out else None
+
+    def best_run(best):
+        # the optimum's orbit, one period, as `hopleg orbit --out` writes it
+        from ..hybrid.simulate import simulate
+        pb = p
+        for path, v in zip(paths, best.x):
+            pb = replace_path(pb, path, float(v))
+        sim = simulate(pb, hops=1, x0=np.array(best.touchdown_state))
+        sim.trajectory.save(out / "best_trajectory.csv")
+    return optimise(args, ev, costs, constraints, paths, x0, lo, hi, method, runner, out,
+                    best_run)
+
+
+def baseline_failed(args, message: str) -> int:
+    fail = dict(status="baseline_failed", message=message, evaluations=0, baseline=None,
+                best=None)
+    print(json.dumps(jsonable(fail), indent=2) if args.json else
+          f"status: baseline_failed\n{message}")
+    return 1
+
+
+def optimise(args, ev, costs, constraints, paths, x0, lo, hi, method, runner, out,
+             best_run=None, state_dim: int = 12) -> int:
+    """Minimise (or the Pareto scan) with evaluator ``ev`` into ``out``, and report: the
+    leg's and a robot's tune alike (``best_run(best)`` writes the optimum's own files)."""
+    from ..studies.tuning import EvaluationStore, Objective, minimise, pareto_scan
+    store = EvaluationStore(out, ev.meta(), paths, ev.value_names, state_dim) if out \
+        else None
     if args.pareto:
         # the scan keeps one store per run (DIR/runs/NAME/) and rewrites DIR/evaluations.csv
         if store is not None and store.csv.exists() and not (out / "runs").is_dir() and \
@@ -218,19 +252,15 @@ def _run(args, p, paths, x0, lo, hi, costs_text, width, method, runner, out) -> 
     if args.pareto:
         summary = _pareto_summary(res, paths, constraints)
         if out is not None:
-            write_atomic(out / "pareto.csv", _pareto_csv(res, paths))
+            write_atomic(out / "pareto.csv", _pareto_csv(res, paths, ev.value_names,
+                                                         state_dim))
     else:
         summary = _summary(res, paths, lo, hi)
         if out is not None:
             write_atomic(out / "history.csv", _history_csv(res))
-            if res.best is not None and res.best.touchdown_state is not None:
-                # the optimum's orbit, one period, as `hopleg orbit --out` writes it
-                from ..hybrid.simulate import simulate
-                pb = p
-                for path, v in zip(paths, res.best.x):
-                    pb = replace_path(pb, path, float(v))
-                sim = simulate(pb, hops=1, x0=np.array(res.best.touchdown_state))
-                sim.trajectory.save(out / "best_trajectory.csv")
+            if best_run is not None and res.best is not None and \
+                    res.best.touchdown_state is not None:
+                best_run(res.best)
     if out is not None:
         write_atomic(out / "result.json", json.dumps(jsonable(summary), indent=2) + "\n")
     if args.json:
@@ -312,16 +342,15 @@ def _pareto_summary(res, paths, constraints) -> dict:
                 stable_points=len(front), front=front)
 
 
-def _pareto_csv(res, paths) -> str:
-    from ..studies.sensitivity import VALUE_NAMES
+def _pareto_csv(res, paths, value_names, state_dim: int) -> str:
     c1, c2 = res.costs
     buf = io.StringIO()
     w = csv.writer(buf)
-    w.writerow(["index", *paths, "cost1", "cost2", *VALUE_NAMES,
-                *(f"td{i}" for i in range(12))])
+    w.writerow(["index", *paths, "cost1", "cost2", *value_names,
+                *(f"td{i}" for i in range(state_dim))])
     for e in res.front:
         w.writerow([e.index, *e.x, c1(e.values), c2(e.values),
-                    *(e.values.get(k, "") for k in VALUE_NAMES), *e.touchdown_state])
+                    *(e.values.get(k, "") for k in value_names), *e.touchdown_state])
     return buf.getvalue()
 
 

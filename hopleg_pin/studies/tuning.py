@@ -147,8 +147,9 @@ class EvaluationStore:
     of the run that made the row."""
 
     def __init__(self, directory: Path, meta: dict, paths: Sequence[str],
-                 value_names: Sequence[str]):
+                 value_names: Sequence[str], state_dim: int = 12):
         self.dir = Path(directory)
+        self.state_dim = int(state_dim)      # the leg's 12; a robot's 2 nq
         self.meta = meta
         self.paths = tuple(paths)
         self.value_names = tuple(value_names)
@@ -156,7 +157,7 @@ class EvaluationStore:
         self.meta_file = self.dir / "tune.json"
         self.fields = ["index", "status", *(f"x:{p}" for p in self.paths), "cost",
                        "feasible", "constraints", *self.value_names,
-                       *(f"td{i}" for i in range(12)),
+                       *(f"td{i}" for i in range(self.state_dim)),
                        *(f"d:{v}:{p}" for v in self.value_names for p in self.paths),
                        "message"]
 
@@ -204,7 +205,8 @@ class EvaluationStore:
                                            for v in self.value_names[:1]):
             grads = {v: tuple(float(r[f"d:{v}:{p}"]) for p in self.paths)
                      for v in self.value_names if r.get(f"d:{v}:{self.paths[0]}") != ""}
-        td = tuple(float(r[f"td{i}"]) for i in range(12)) if r.get("td0") else None
+        td = tuple(float(r[f"td{i}"]) for i in range(self.state_dim)) if r.get("td0") \
+            else None
         return Evaluation(int(r["index"]), x, status, values, grads, td, r.get("message", ""),
                           cached=True)
 
