@@ -115,8 +115,7 @@ def test_plot_trajectory_of_a_robot(tmp_path):
     assert (tmp_path / "trajectory.png").stat().st_size > 10_000
 
 
-@pytest.mark.parametrize("cmd", [["info"], ["map", "--x-range", "1", "2", "1", "--y-range",
-                                            "1", "2", "1"], ["paper-check", "--no-points"]])
+@pytest.mark.parametrize("cmd", [["info"], ["paper-check", "--no-points"]])
 def test_a_leg_only_command_names_what_takes_a_robot(cmd):
     r = hopleg(*cmd, "--config", COMPASS)
     assert r.returncode == 2 and "Traceback" not in r.stderr

@@ -72,7 +72,7 @@ def params_from_args(args) -> Params:
         # the commands that take a robot dispatch before they get here
         raise CliError(f"--config: {config!r} describes a robot ([model] table); this command "
                        f"takes the leg's parameter files only; allowed with a robot: orbit, "
-                       f"simulate, sweep, view, plot trajectory (docs/robots.md)")
+                       f"simulate, sweep, map, tune, view, plot trajectory (docs/robots.md)")
     p = load_params(config)
     case = getattr(args, "case", None)
     if case:

@@ -143,12 +143,12 @@ def _guess(args, p):
 def simulate(args) -> int:
     from ..robot.simulate import simulate_steps
     from ..robot.start import start_gait
-    from ..robot.walker import WalkerSystem
+    from ..robot.orbit import system_for
     p = robot_params(args)
     if args.hops < 1:
         raise CliError(f"--hops: got {args.hops}; allowed: an integer >= 1")
     out = out_dir(args.out)
-    system = WalkerSystem(p)
+    system = system_for(p)
     x0, start = None, "start"
     if not args.from_rest:
         st = start_gait(p, analyse=False, progress=say)

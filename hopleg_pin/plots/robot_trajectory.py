@@ -16,13 +16,13 @@ def robot_trajectory_figure(out: Path, params, steps: int, *, svg: bool = True,
                             name: str = "trajectory") -> FigureFiles:
     """``steps`` steps simulated from the gait (else the description's start)."""
     from ..robot.api import walk
-    from ..robot.walker import WalkerSystem
+    from ..robot.orbit import system_for
     if steps < 1:
         raise PlotError(f"--hops: got {steps}; allowed: an integer >= 1")
     sim = walk(params, steps)
     if len(sim.t) < 2:
         raise PlotError(f"{params.source}: fewer than two samples to plot ({sim.status.value})")
-    system = WalkerSystem(params)
+    system = system_for(params)
     b = system.body
     n = b.nq
     angle = b.angle_like()

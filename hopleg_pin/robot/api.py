@@ -67,9 +67,9 @@ def walk(config, steps: int = 10, *, case: str | None = None,
     post-strike state (``from_gait``, when there is one) or the description's start."""
     from .simulate import simulate_steps
     from .start import start_gait
-    from .walker import WalkerSystem
+    from .orbit import system_for
     p = robot_params(config, case, set)
-    system = WalkerSystem(p)
+    system = system_for(p)
     x0 = None
     if from_gait:
         st = start_gait(p, analyse=False)

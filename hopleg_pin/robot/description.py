@@ -87,9 +87,13 @@ class RobotDescription:
     strike: str = _m("frame of the contact whose strike ends a step")
     relabel: tuple[Relabel, ...] = _m("the coordinate map after a strike (stance <- strike)")
     section_coordinate: str = _m("the joint that the strike contact's height fixes on the "
-                                 "section (solved from h = 0; one the height depends on)")
-    controller: str = _m("'none' or 'module:Class' with torques(q, v)",
-                         default="none")
+                                 "section (solved from h = 0; one the height depends on); a "
+                                 "runner has none (its strike contact is put at the origin)",
+                                 default="")
+    shape: str = _m("'walker' (one pinned stance contact, steps end at a strike) or 'runner' "
+                    "(flight and stance: contacts touch down and lift off)", default="walker")
+    controller: str = _m("'none' or 'module:Class' with torques(q, v) (a runner's: "
+                         "torques(q, v, mode))", default="none")
     ahead_by: float = _m("a strike counts when the strike contact is at least this far ahead "
                          "of the stance contact along the ground", "m", 0.0, None,
                          default=1e-3)
@@ -183,7 +187,9 @@ def _number(v: Any, key: str, src: str) -> float:
     return float(v)
 
 
-def _relabel(table: Any, src: str) -> tuple[Relabel, ...]:
+def _relabel(table: Any, src: str, optional: bool = False) -> tuple[Relabel, ...]:
+    if optional and table is None:
+        return ()
     if not isinstance(table, Mapping) or not table:
         raise RobotError(f"{src}: model.relabel: got {table!r}; allowed: a table of "
                          f"joint = {{ from = joint, sign = 1.0, offset_deg = 0.0 }}")
@@ -298,11 +304,19 @@ def robot_from_dict(data: Mapping, source: str) -> RobotParams:
             not math.isfinite(ahead) or ahead < 0:
         raise RobotError(f"{source}: model.ahead_by: got {ahead!r}; allowed: a finite length "
                          f">= 0 m")
+    shape = m.get("shape", "walker")
+    if shape not in ("walker", "runner"):
+        raise RobotError(f"{source}: model.shape: got {shape!r}; allowed: 'walker' or "
+                         f"'runner'")
+    runner = shape == "runner"
     desc = RobotDescription(
         name=_need(m, "name", "model", source), urdf=_need(m, "urdf", "model", source),
+        shape=shape,
         translation=tuple(trans), stance=_need(m, "stance", "model", source),
-        strike=_need(m, "strike", "model", source), relabel=_relabel(m.get("relabel"), source),
-        section_coordinate=_need(m, "section_coordinate", "model", source),
+        strike=_need(m, "strike", "model", source),
+        relabel=_relabel(m.get("relabel"), source, optional=runner),
+        section_coordinate="" if runner and "section_coordinate" not in m else
+        _need(m, "section_coordinate", "model", source),
         controller=m.get("controller", "none"), ahead_by=float(ahead),
         section=m.get("section", "strike"), indicators=m.get("indicators", "steps"),
         start=_start(m.get("start", {}), source),
@@ -312,9 +326,12 @@ def robot_from_dict(data: Mapping, source: str) -> RobotParams:
         if not isinstance(getattr(desc, key), str):
             raise RobotError(f"{source}: model.{key}: got {getattr(desc, key)!r}; allowed: a "
                              f"string")
-    if desc.strike == desc.stance:
+    if desc.strike == desc.stance and not runner:
         raise RobotError(f"{source}: model.strike: {desc.strike!r} is the stance contact too; "
                          f"allowed: another frame (the contact that strikes ahead)")
+    if runner and desc.section_coordinate:
+        raise RobotError(f"{source}: model.section_coordinate: a runner has none (its strike "
+                         f"contact is put at the origin on the section); allowed: leave it out")
     if desc.section_coordinate in desc.translation:
         raise RobotError(f"{source}: model.section_coordinate: {desc.section_coordinate!r} is "
                          f"a translation joint (the gauge fixes it); allowed: a joint the "

@@ -27,7 +27,10 @@ __all__ = ["step_record", "indicator_function"]
 
 
 def step_record(system, run: HybridRun, x_plus) -> dict:
-    """The record of one step: from the post-strike state ``x_plus`` to the run's strike."""
+    """The record of one step: from the post-strike state ``x_plus`` to the run's strike.
+    A runner's adds ``flight_time`` and ``stance_time`` (s), ``duty_factor`` (stance time
+    over the step's period), ``peak_normal_force`` (N) and ``peak_normal_force_bw`` (in body
+    weights); its ``min_normal_force`` is over the stance arcs."""
     b = system.body
     n = b.nq
     x_plus = np.asarray(x_plus, dtype=float)
@@ -38,14 +41,26 @@ def step_record(system, run: HybridRun, x_plus) -> dict:
     T1p, _ = b.energy(system.impact(x_end))
     t = float(ev.t - run.arcs[0].t_start)
     length = float(b.ground.tangent @ (b.point(x_end[:n], b.strike) -
-                                       b.point(x_end[:n], b.stance)))
+                                       b.point(x_plus[:n], b.stance)))
     xs = np.vstack([a.x for a in run.arcs])
     heights = [b.height(x[:n], b.strike) for x in xs]
-    forces = [float(b.ground.normal @ system.contact_force(x)) for x in xs]
-    return dict(period=t, step_length=length, speed=length / t if t > 0 else 0.0,
-                energy_lost_at_impact=T1 - T1p, potential_energy_released=U0 - U1,
-                energy_drift=(T1 + U1) - (T0 + U0),
-                min_strike_height=float(min(heights)), min_normal_force=float(min(forces)))
+    runner = getattr(system, "contacts", None) is not None
+    stance_arcs = [a for a in run.arcs if not runner or a.mode[0] != "flight"]
+    forces = [float(b.ground.normal @ system.contact_force(x, a.mode))
+              for a in stance_arcs for x in a.x]
+    rec = dict(period=t, step_length=length, speed=length / t if t > 0 else 0.0,
+               energy_lost_at_impact=T1 - T1p, potential_energy_released=U0 - U1,
+               energy_drift=(T1 + U1) - (T0 + U0),
+               min_strike_height=float(min(heights)),
+               min_normal_force=float(min(forces)) if forces else 0.0)
+    if runner:
+        stance = sum(a.t[-1] - a.t[0] for a in stance_arcs)
+        weight = b.total_mass * float(np.linalg.norm(b.model.gravity.linear))
+        peak = float(max(forces)) if forces else 0.0
+        rec.update(flight_time=t - stance, stance_time=stance,
+                   duty_factor=stance / t if t > 0 else 0.0, peak_normal_force=peak,
+                   peak_normal_force_bw=peak / weight)
+    return rec
 
 
 def indicator_function(spec: str, where: str):

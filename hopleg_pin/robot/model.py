@@ -92,7 +92,8 @@ class RigidModel:
                 raise RobotError(f"{params.source}: model.translation: joint {n!r} is a "
                                  f"{j.shortname()}; allowed: a prismatic joint along world "
                                  f"{axis}")
-        self._joint(d.section_coordinate, "model.section_coordinate")
+        if d.section_coordinate:
+            self._joint(d.section_coordinate, "model.section_coordinate")
         self.stance = self._frame(d.stance, "model.stance")
         self.strike = self._frame(d.strike, "model.strike")
         self.ground = PlaneGround(slope=params.ground.slope)
@@ -197,15 +198,22 @@ class RigidModel:
         return float(self.ground.tangent @ d)
 
     # ------------------------------------------------------------------ dynamics
-    def pinned_acceleration(self, q, v, tau) -> tuple[np.ndarray, np.ndarray]:
-        """(q'', contact force (f_x, f_z) [N]) with the stance contact pinned: the KKT
-        system [H J^T; J 0] [q''; -f] = [tau - b; -J'v]."""
+    def free_acceleration(self, q, v, tau) -> np.ndarray:
+        """q'' with no contact (flight): H q'' = tau - b."""
+        b = pin.nonLinearEffects(self.model, self.data, q, v)
+        return np.linalg.solve(self.mass_matrix(q), tau - b)
+
+    def pinned_acceleration(self, q, v, tau, frame: int | None = None
+                            ) -> tuple[np.ndarray, np.ndarray]:
+        """(q'', contact force (f_x, f_z) [N]) with the contact ``frame`` (default: the
+        stance contact) pinned: the KKT system [H J^T; J 0] [q''; -f] = [tau - b; -J'v]."""
         m, d, n = self.model, self.data, self.nq
+        frame = self.stance if frame is None else frame
         H = self.mass_matrix(q)
         b = pin.nonLinearEffects(m, d, q, v)
-        J = pin.computeFrameJacobian(m, d, q, self.stance, _LWA)[_ROWS, :]
+        J = pin.computeFrameJacobian(m, d, q, frame, _LWA)[_ROWS, :]
         pin.forwardKinematics(m, d, q, v, np.zeros(n))
-        Jdv = pin.getFrameClassicalAcceleration(m, d, self.stance, _LWA).linear[_ROWS]
+        Jdv = pin.getFrameClassicalAcceleration(m, d, frame, _LWA).linear[_ROWS]
         K = np.zeros((n + 2, n + 2))
         K[:n, :n], K[:n, n:], K[n:, :n] = H, J.T, J
         sol = np.linalg.solve(K, np.concatenate([tau - b, -Jdv]))
@@ -226,11 +234,12 @@ class RigidModel:
         S, c = self.relabel_matrix, self.relabel_offset
         return np.concatenate([S @ x[:n] + c, S @ x[n:]])
 
-    def gauge(self, x) -> np.ndarray:
-        """The state translated along x and z so that the stance contact is at the origin
-        (the translation symmetry's chart: the orbit is periodic modulo it)."""
+    def gauge(self, x, frame: int | None = None) -> np.ndarray:
+        """The state translated along x and z so that the contact ``frame`` (default: the
+        stance contact) is at the origin (the translation symmetry's chart: the orbit is
+        periodic modulo it)."""
         x = np.array(x, dtype=float)
-        p = self.point(x[:self.nq], self.stance)
+        p = self.point(x[:self.nq], self.stance if frame is None else frame)
         x[self.trans[0]] -= p[0]
         x[self.trans[1]] -= p[1]
         return x

@@ -29,10 +29,23 @@ from ..analysis import (FloquetResult, SectionProblem, ShootingStatus, Simulatio
                         floquet, match_multipliers, newton_solve, spectral_radius)
 from ..hybrid.engine import HybridRun, RunStatus, central_differences, run_hybrid
 from .description import RobotParams
+from .runner import FLIGHT, RunnerMode, RunnerSystem
 from .walker import STANCE, WalkerSystem, default_scale
 
-__all__ = ["WalkerOrbitProblem", "WalkerOrbitResult", "find_gait", "section_multipliers",
-           "nontrivial_of"]
+__all__ = ["WalkerOrbitProblem", "RunnerOrbitProblem", "WalkerOrbitResult", "find_gait",
+           "section_multipliers", "nontrivial_of", "system_for", "orbit_problem"]
+
+
+def system_for(params: RobotParams) -> WalkerSystem:
+    """The hybrid system of a description's shape."""
+    return RunnerSystem(params) if params.model.shape == "runner" else WalkerSystem(params)
+
+
+def orbit_problem(params, steps: int = 1) -> "WalkerOrbitProblem":
+    """The section problem of a description (or of its system)."""
+    system = params if isinstance(params, WalkerSystem) else system_for(params)
+    cls = RunnerOrbitProblem if isinstance(system, RunnerSystem) else WalkerOrbitProblem
+    return cls(system, steps)
 
 #: multipliers of the section map below this modulus are the section's zeros (the impact
 #: stops the strike contact; the section fixes the strike's height): |mu| ~ 1e-12 there,
@@ -156,6 +169,93 @@ class WalkerOrbitProblem(SectionProblem):
                        n_zero=None, tol=1e-5, angle_tol=1e-3, zero_tol=1e-6)
 
 
+class RunnerOrbitProblem(WalkerOrbitProblem):
+    """The runner's section: the strike contact's touchdown just before its impact, in the
+    gauge that puts the strike contact at the origin (on the ground, so h = 0 holds by the
+    chart): the unknowns are all state components but the two translations. One period is
+    the touchdown's reset (impact, relabelling) and the run through stance, lift-off and
+    flight (and any other events) to the next touchdown of the strike contact."""
+
+    def __init__(self, params, steps: int = 1):
+        system = params if isinstance(params, RunnerSystem) else RunnerSystem(params)
+        if not (isinstance(steps, int) and steps >= 1):
+            raise ValueError(f"steps: got {steps!r}; allowed: a whole number >= 1")
+        self.steps = steps
+        self.system = system
+        self.params = system.params
+        self.body = system.body
+        n = system.state_dim
+        self.strike = self.body.strike
+        self.unknowns = self.rows = np.array([i for i in range(n)
+                                              if i not in set(self.body.trans)])
+        self.scale = default_scale(self.body)[self.unknowns]
+        lim = self.params.limits
+        self.rtol, self.atol = lim.rtol, lim.atol
+        self.t_max = steps * 4 * lim.max_step_time
+        self._last = None
+        self._q_solved = None
+        self._before = None            # the mode the section event is met in (last run)
+
+    def state_of(self, u) -> np.ndarray:
+        x = np.zeros(self.system.state_dim)
+        x[self.unknowns] = u
+        return self.body.gauge(x, self.strike)
+
+    def unknowns_of(self, x) -> np.ndarray:
+        return np.asarray(self.body.gauge(x, self.strike), dtype=float)[self.unknowns].copy()
+
+    def chart_jacobian(self, u) -> np.ndarray:
+        return central_differences(self.state_of, np.asarray(u, dtype=float))
+
+    def start(self, x0):
+        x_plus = self.system.reset(x0)
+        return self.system.stance_key(x_plus), x_plus
+
+    def _before_key(self, x):
+        return self._before if self._before is not None else self.system.flight_key(x)
+
+    def field_before(self, x) -> np.ndarray:
+        return self.system.mode_rhs(x, self._before_key(x))
+
+    def field_after(self, key, x_plus) -> np.ndarray:
+        return self.system.mode_rhs(x_plus, RunnerMode(*key))
+
+    def run_period(self, key, x_plus, variational: bool) -> HybridRun:
+        section = self.params.model.section
+        count = [0]
+
+        def stop(e):
+            if e.name != section:
+                return False
+            count[0] += 1
+            return count[0] >= self.steps
+        run = run_hybrid(self.system, key, x_plus, stop=stop, t_max=self.t_max,
+                         rtol=self.rtol, atol=self.atol, variational=variational)
+        if run.events and run.events[-1].name == section:
+            self._before = RunnerMode(*run.events[-1].mode_before)
+        return run
+
+    def step_runs(self, run: HybridRun) -> list:
+        """The run cut into its steps at the section events: [(post-touchdown state, the
+        step's run)]."""
+        out, arcs, evs = [], [], []
+        start = run.arcs[0].x[0]
+        for k, arc in enumerate(run.arcs):
+            arcs.append(arc)
+            if k < len(run.events):
+                evs.append(run.events[k])
+                if run.events[k].name == self.params.model.section:
+                    out.append((start, HybridRun(run.status, arcs, evs)))
+                    start, arcs, evs = run.events[k].x_plus, [], []
+        return out
+
+    def floquet(self, M, x0) -> FloquetResult:
+        s = self.system
+        return floquet(M, (("time shift", self.field_before(x0)),
+                           ("symmetry", self.body.symmetry_vector())),
+                       n_zero=None, tol=1e-5, angle_tol=1e-3, zero_tol=1e-6)
+
+
 @dataclass(frozen=True)
 class WalkerOrbitResult:
     """A shooting solve of a gait and, if converged, its multipliers and step record."""
@@ -205,7 +305,7 @@ def find_gait(params: RobotParams | WalkerSystem, guess, *, tol: float = 1e-10,
     """Newton shooting from ``guess`` (a pre-strike state, 2 nq numbers, or the unknowns);
     ``steps``: the return map's steps (2: a period-two gait)."""
     from .indicators import step_record
-    prob = WalkerOrbitProblem(params, steps)
+    prob = orbit_problem(params, steps)
     g = np.asarray(guess, dtype=float)
     u0 = prob.unknowns_of(g) if g.size == prob.system.state_dim else g
     sol = newton_solve(prob.residual, u0, jacobian=prob.jacobian, scale=prob.scale, tol=tol,

@@ -55,10 +55,14 @@ def simulate_steps(system: WalkerSystem, steps: int, x0: np.ndarray | None = Non
                          f"{system.state_dim} ([q, v] of the URDF's joints)")
     recs, pres, ts, xs = [], [], [], []
     t0, status, msg = 0.0, RunStatus.COMPLETED, ""
+    runner = hasattr(system, "stance_key")
+    key = system.stance_key(x) if runner else STANCE
+    # a runner's step holds a lift-off and a flight (and maybe other events) before its
+    # strike: each phase may last max_step_time
+    t_step = p.limits.max_step_time * (4 if runner else 1)
     for k in range(steps):
-        run = run_hybrid(system, STANCE, x, t0=t0, stop=lambda e: True,
-                         t_max=t0 + p.limits.max_step_time, rtol=p.limits.rtol,
-                         atol=p.limits.atol)
+        run = run_hybrid(system, key, x, t0=t0, stop=lambda e: e.name == p.model.section,
+                         t_max=t0 + t_step, rtol=p.limits.rtol, atol=p.limits.atol)
         for arc in run.arcs:
             tt = np.arange(arc.t_start, arc.t_end, sample_dt)
             if len(tt):
@@ -74,7 +78,7 @@ def simulate_steps(system: WalkerSystem, steps: int, x0: np.ndarray | None = Non
         rec.update(index=k, t_strike=float(ev.t))
         recs.append(rec)
         pres.append(ev.x_minus.copy())
-        x, t0 = ev.x_plus, float(ev.t)
+        x, t0, key = ev.x_plus, float(ev.t), ev.mode_after
         if progress is not None:
             progress(k + 1, steps)
     t = np.concatenate(ts) if ts else np.zeros(0)

@@ -13,7 +13,7 @@ import numpy as np
 from .description import RobotParams
 from .orbit import WalkerOrbitResult, find_gait
 from .simulate import simulate_steps
-from .walker import WalkerSystem
+from .orbit import system_for
 
 __all__ = ["GaitStart", "start_gait"]
 
@@ -39,7 +39,7 @@ def start_gait(p: RobotParams, *, guess=None, check_fd: bool = False, analyse: b
     """The gait whose return map is ``steps`` steps (1: period one; 2: the period-two gait
     after a period doubling), from the guess, else from the simulated attractor."""
     say = progress or (lambda m: None)
-    system = WalkerSystem(p)
+    system = system_for(p)
     fails = []
     if guess is not None:
         say("orbit: Newton from the given guess")

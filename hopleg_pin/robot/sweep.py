@@ -25,7 +25,7 @@ from ..analysis import (MAX_EXTRA, MAX_JUMPS, ArclengthPoint, ArclengthStatus, B
 from ..params import get_path, replace_path
 from .description import RobotParams
 from .indicators import step_record
-from .orbit import WalkerOrbitProblem, nontrivial_of, section_multipliers
+from .orbit import WalkerOrbitProblem, nontrivial_of, orbit_problem, section_multipliers
 
 __all__ = ["GaitBranch", "GaitPoint", "GaitSweep", "sweep_gait"]
 
@@ -37,7 +37,7 @@ class GaitBranch(SectionBranch):
     def __init__(self, params: RobotParams, path: str, fp_step: float = 1e-6):
         self.params, self.path = params, path
         self._solved = None
-        super().__init__(lambda p: WalkerOrbitProblem(replace_path(params, path, p)),
+        super().__init__(lambda p: orbit_problem(replace_path(params, path, p)),
                          fp_step=fp_step)
 
     def problem(self, p: float) -> WalkerOrbitProblem:

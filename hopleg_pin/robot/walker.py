@@ -95,7 +95,8 @@ class WalkerSystem:
     def rhs_jacobian(self, x) -> np.ndarray:
         return central_differences(self.rhs, x, _FD * np.maximum(np.abs(x), 1.0))
 
-    def contact_force(self, x) -> np.ndarray:
+    def contact_force(self, x, key=None) -> np.ndarray:
+        """(f_x, f_z) of the ground on the stance contact [N] (one mode: ``key`` unused)."""
         q, v = x[:self.nq], x[self.nq:]
         return self.body.pinned_acceleration(q, v, self.torques(x))[1]
 

@@ -400,9 +400,9 @@ def simulate_for_view(params, steps: int, *, orbit: bool = False, from_start: bo
     state at once; ``orbit``: the gait or an :class:`InputError`."""
     from ..robot.simulate import simulate_steps
     from ..robot.start import start_gait
-    from ..robot.walker import WalkerSystem
+    from ..robot.orbit import system_for
 
-    system = WalkerSystem(params)
+    system = system_for(params)
     name = params.model.name
     if from_start:
         return RobotRun(system, simulate_steps(system, steps), "start",

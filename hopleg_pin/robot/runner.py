@@ -1,0 +1,199 @@
+"""A runner as a hybrid system for the generic engine: flight and stance, contacts that
+touch down and lift off (``shape = "runner"`` in a description).
+
+Modes are keyed ``(phase, contact, state)``: ``("flight", None, s)`` with no contact, and
+``("stance", frame, s)`` with the contact ``frame`` pinned; ``s`` is the controller's own
+discrete state (None for a controller without one). Transitions:
+
+- in flight, each contact's touchdown (its height falls through 0): a plastic impact of
+  that contact; the strike contact's touchdown is the section event, and its reset adds
+  the description's relabelling (for a biped the legs swap, so that the stance contact is
+  the description's ``stance`` again and one step is the return map);
+- in stance, the lift-off (the ground's force on the contact along the normal crosses from
+  pushing to pulling) to flight, and the touchdown of another contact (armed once it is
+  ``ahead_by`` ahead of the stance contact) with the old stance contact released;
+- the controller's switches (a law with a discontinuity, e.g. a sgn of a joint rate, is
+  written as modes of the controller's state with a guard for each change of it, so that no
+  integrator step straddles the discontinuity and the saltation matrix accounts for it);
+- the fall (the CoM reaches ``limits.fall_height``).
+
+The controller of a runner is a class built as ``Class(model)`` (a
+:class:`~.model.RigidModel`) with ``torques(q, v, mode) -> (nq,)`` in the URDF's joint order
+(N m or N), where ``mode`` is the :class:`RunnerMode`; optionally ``enter(q, v, phase,
+contact)`` the state it starts a mode in (default None) and ``switches(mode)``, a sequence of
+``(name, g(q, v) -> float, direction, new_state)``: the mode's state becomes ``new_state``
+where g crosses zero in ``direction`` (-1: from positive to negative, +1, 0: either way).
+"""
+
+from __future__ import annotations
+
+from typing import Hashable, NamedTuple
+
+import numpy as np
+
+from ..hybrid.engine import Guard, RunStatus, Transition, central_differences
+from .description import RobotError, RobotParams
+from .walker import _FD, WalkerSystem
+
+__all__ = ["RunnerSystem", "RunnerMode", "FLIGHT", "STANCE_PHASE"]
+
+FLIGHT = "flight"
+STANCE_PHASE = "stance"
+
+
+class RunnerMode(NamedTuple):
+    phase: str                 # "flight" or "stance"
+    contact: str | None        # the pinned contact's frame in stance
+    state: Hashable = None     # the controller's discrete state
+
+
+class _Mode:
+    def __init__(self, key, rhs, transitions, max_duration, timeout_status):
+        self.key = key
+        self.rhs = rhs
+        self.transitions = transitions
+        self.max_duration = max_duration
+        self.timeout_status = timeout_status
+
+    def jacobian(self, x):
+        return central_differences(self.rhs, x, _FD * np.maximum(np.abs(x), 1.0))
+
+
+class RunnerSystem(WalkerSystem):
+    """The hybrid system of a runner description (see the module doc)."""
+
+    def __init__(self, params: RobotParams):
+        super().__init__(params)
+        b = self.body
+        d = params.model
+        self.contacts = tuple(dict.fromkeys((d.stance, d.strike)))
+        self._frame = {name: b._frame(name, "model.contacts") for name in self.contacts}
+        self._modes: dict = {}
+        self._enter = getattr(self.controller, "enter", None)
+        self._switches = getattr(self.controller, "switches", None)
+
+    # ------------------------------------------------------------------ modes
+    def key(self, phase: str, contact: str | None, x) -> RunnerMode:
+        """The mode entered in ``phase`` on ``contact`` at x (the controller's state)."""
+        s = None
+        if self._enter is not None:
+            s = self._enter(x[:self.nq], x[self.nq:], phase, contact)
+        return RunnerMode(phase, contact, s)
+
+    def flight_key(self, x) -> RunnerMode:
+        return self.key(FLIGHT, None, x)
+
+    def stance_key(self, x, contact: str | None = None) -> RunnerMode:
+        return self.key(STANCE_PHASE, contact or self.params.model.stance, x)
+
+    def mode(self, key):
+        m = self._modes.get(key)
+        if m is None:
+            m = self._modes[key] = self._make_mode(RunnerMode(*key))
+        return m
+
+    def _make_mode(self, key: RunnerMode) -> _Mode:
+        p, d, b = self.params, self.params.model, self.body
+        trs = []
+        if key.phase == FLIGHT:
+            for c in self.contacts:
+                trs.append(self._touchdown(c, None))
+            timeout = RunStatus.NO_TOUCHDOWN
+        elif key.phase == STANCE_PHASE:
+            if key.contact not in self._frame:
+                raise KeyError(f"unknown contact {key.contact!r} of mode {key}")
+            trs.append(Transition(Guard("liftoff", lambda x: self.normal_force(x, key), -1),
+                                  target=self.flight_key))
+            for c in self.contacts:
+                if c != key.contact:
+                    trs.append(self._touchdown(c, key.contact))
+            timeout = RunStatus.NO_LIFTOFF
+        else:
+            raise KeyError(f"unknown phase {key.phase!r}; allowed: flight, stance")
+        for name, g, direction, new_state in (self._switches(key) if self._switches else ()):
+            trs.append(Transition(
+                Guard(name, lambda x, g=g: float(g(x[:self.nq], x[self.nq:])), direction),
+                target=lambda x, ns=new_state: key._replace(state=ns)))
+        trs.append(Transition(Guard("fall", self.com_height, -1), status=RunStatus.FELL))
+        return _Mode(key, lambda x: self.mode_rhs(x, key), tuple(trs), p.limits.max_step_time,
+                     timeout)
+
+    def _touchdown(self, contact: str, stance: str | None) -> Transition:
+        """The touchdown of ``contact`` (from flight, or from stance on ``stance``, which it
+        releases): the strike's is the section event, with the relabelling."""
+        d, b = self.params.model, self.body
+        strike = contact == d.strike
+        name = d.section if strike else f"touchdown_{contact}"
+        frame = self._frame[contact]
+        when = None
+        if stance is not None:
+            other = self._frame[stance]
+
+            def when(x, frame=frame, other=other):
+                q = x[:self.nq]
+                return float(b.ground.tangent @ (b.point(q, frame) - b.point(q, other))) \
+                    >= d.ahead_by
+        after = d.stance if strike else contact
+
+        def reset(x):
+            return self.touchdown_reset(x, contact)
+        return Transition(Guard(name, lambda x: b.height(x[:self.nq], frame), -1, when=when),
+                          target=lambda x: self.stance_key(reset(x), after), reset=reset,
+                          reset_jacobian=lambda x: central_differences(
+                              reset, x, _FD * np.maximum(np.abs(x), 1.0)))
+
+    # ------------------------------------------------------------------ the laws
+    def torques(self, x, mode: RunnerMode | None = None) -> np.ndarray:
+        if self.controller is None:
+            return np.zeros(self.nq)
+        if mode is None:
+            mode = self.stance_key(x)
+        tau = np.asarray(self.controller.torques(x[:self.nq], x[self.nq:], mode), dtype=float)
+        if tau.shape != (self.nq,):
+            raise RobotError(f"{self.params.source}: model.controller: torques returned shape "
+                             f"{tau.shape}; allowed: ({self.nq},)")
+        return tau
+
+    def mode_rhs(self, x, key: RunnerMode) -> np.ndarray:
+        q, v = x[:self.nq], x[self.nq:]
+        tau = self.torques(x, key)
+        if key.phase == FLIGHT:
+            a = self.body.free_acceleration(q, v, tau)
+        else:
+            a, _ = self.body.pinned_acceleration(q, v, tau, self._frame[key.contact])
+        return np.concatenate([v, a])
+
+    def rhs(self, x) -> np.ndarray:
+        """The vector field in the description's stance (the section problem asks for the
+        field of a given mode through :meth:`mode_rhs`)."""
+        return self.mode_rhs(x, self.stance_key(x))
+
+    def contact_force(self, x, key: RunnerMode | None = None) -> np.ndarray:
+        """(f_x, f_z) of the ground on the stance contact of ``key`` [N] (zero in flight)."""
+        key = key or self.stance_key(x)
+        if key.phase == FLIGHT:
+            return np.zeros(2)
+        q, v = x[:self.nq], x[self.nq:]
+        return self.body.pinned_acceleration(q, v, self.torques(x, key),
+                                             self._frame[key.contact])[1]
+
+    def normal_force(self, x, key: RunnerMode) -> float:
+        """The ground's force on the stance contact of ``key`` along the normal [N] (> 0:
+        pushing; the lift-off guard)."""
+        return float(self.body.ground.normal @ self.contact_force(x, key))
+
+    def touchdown_reset(self, x, contact: str) -> np.ndarray:
+        """The plastic impact of ``contact`` (every other contact released), with the
+        relabelling when it is the strike."""
+        q, v = x[:self.nq], x[self.nq:]
+        v_plus, _ = self.body.plastic_impact(q, v, self._frame[contact])
+        out = np.concatenate([q, v_plus])
+        return self.body.relabel(out) if contact == self.params.model.strike else out
+
+    def impact(self, x) -> np.ndarray:
+        q, v = x[:self.nq], x[self.nq:]
+        v_plus, _ = self.body.plastic_impact(q, v, self.body.strike)
+        return np.concatenate([q, v_plus])
+
+    def reset(self, x) -> np.ndarray:
+        return self.touchdown_reset(x, self.params.model.strike)
