@@ -27,7 +27,8 @@ def robot_trajectory_figure(out: Path, params, steps: int, *, svg: bool = True,
     n = b.nq
     angle = b.angle_like()
     energy = np.array([system.energy(x) for x in sim.x])
-    fn = np.array([float(b.ground.normal @ system.contact_force(x)) for x in sim.x])
+    fn = np.array([float(b.ground.normal @ system.contact_force(x, m))
+                   for x, m in zip(sim.x, sim.modes)])
     strikes = [r["t_strike"] for r in sim.steps]
     fig = new_figure(10.0, 8.0)
     axs = fig.subplots(4, 1, sharex=True)
@@ -38,13 +39,15 @@ def robot_trajectory_figure(out: Path, params, steps: int, *, svg: bool = True,
     axs[1].set_ylabel("angle [rad]")
     axs[2].plot(t, energy, color="k", label="E = T + U")
     axs[2].set_ylabel("energy [J]")
-    axs[3].plot(t, fn, label="normal force on the stance contact (> 0: pushing)")
+    axs[3].plot(t, fn, label="normal force on the stance contact (> 0: pushing; 0 in "
+                             "flight)")
     axs[3].set_ylabel("force [N]")
     axs[3].set_xlabel("t [s]")
     for ax in axs:
         for ts in strikes:
             ax.axvline(ts, color="tab:red", lw=0.6, alpha=0.6)
-        ax.legend(loc="upper right", fontsize=7, ncols=4)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="upper right", fontsize=7, ncols=4)
     axs[0].set_title(f"{params.model.name}: {len(sim.steps)} steps ({sim.status.value}); red: "
                      f"strikes", fontsize=8)
     names = b.joint_names

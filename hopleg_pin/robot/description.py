@@ -135,6 +135,9 @@ class RobotParams:
     model: RobotDescription = _m("the robot")
     ground: Ground = _m("the ground plane")
     limits: RobotLimits = _m("run limits and tolerances")
+    controller: Any = _m("the controller's options ([controller] table: name = number or "
+                         "string, in the units its class documents), given to the class as "
+                         "Class(model, options); None: Class(model)", default=None)
     cases: Mapping[str, Mapping[str, Any]] = field(
         default_factory=lambda: MappingProxyType({}), metadata=dict(doc="named cases", unit="-"))
     source: str = _m("file the description was read from", default="<dict>")
@@ -279,6 +282,28 @@ def _mass(table: Any, src: str):
     return cls(**values), tuple(links)
 
 
+def _options(table: Any, src: str):
+    """The [controller] table as a frozen record that --set reaches (controller.NAME)."""
+    if table is None:
+        return None
+    if not isinstance(table, Mapping):
+        raise RobotError(f"{src}: [controller]: got {table!r}; allowed: a table of name = "
+                         f"number or string")
+    fields = []
+    for name, v in table.items():
+        if not name.isidentifier():
+            raise RobotError(f"{src}: controller.{name}: the name is no identifier; allowed: "
+                             f"letters, digits and _ (it is a --set path)")
+        if isinstance(v, bool) or not isinstance(v, (int, float, str)) or \
+                (isinstance(v, float) and not math.isfinite(v)):
+            raise RobotError(f"{src}: controller.{name}: got {v!r}; allowed: a finite number "
+                             f"or a string")
+        kind = str if isinstance(v, str) else float
+        fields.append((name, kind, _m(f"controller option {name}", "see the class")))
+    cls = dataclasses.make_dataclass("ControllerOptions", fields, frozen=True)
+    return cls(**{k: (v if isinstance(v, str) else float(v)) for k, v in table.items()})
+
+
 def _count(v: Any, key: str, src: str) -> int:
     if isinstance(v, bool) or not isinstance(v, int) or v < 1:
         raise RobotError(f"{src}: {key}: got {v!r}; allowed: a whole number >= 1")
@@ -337,13 +362,14 @@ def robot_from_dict(data: Mapping, source: str) -> RobotParams:
                          f"a translation joint (the gauge fixes it); allowed: a joint the "
                          f"strike contact's height depends on, e.g. the swing leg's angle")
     for key in data:
-        if key not in ("model", "ground", "limits", "cases"):
+        if key not in ("model", "ground", "limits", "controller", "cases"):
             raise RobotError(f"{source}: [{key}]: unknown table; allowed: model, ground, "
-                             f"limits, cases")
+                             f"limits, controller, cases")
+    options = _options(data.get("controller"), source)
     try:
         ground = _build_optional(Ground, data.get("ground", {}), "ground")
         limits = _build_optional(RobotLimits, data.get("limits", {}), "limits")
-        p = RobotParams(desc, ground, limits, MappingProxyType({}), source)
+        p = RobotParams(desc, ground, limits, options, MappingProxyType({}), source)
         return dataclasses.replace(p, cases=_parse_cases(data.get("cases", {}), p))
     except ParameterError as e:
         raise RobotError(f"{source}: {e}") from None
@@ -361,6 +387,23 @@ def load_robot(path: str | Path) -> RobotParams:
     return robot_from_dict(data, str(path.resolve()))
 
 
+def _import_near(mod: str, where: str):
+    """``import mod``, also from the directory of the description file ``where`` (a
+    controller module written next to its TOML file)."""
+    import sys
+    try:
+        return importlib.import_module(mod)
+    except ModuleNotFoundError as e:
+        here = Path(where).parent
+        if e.name != mod.split(".")[0] or not (here / (mod.split(".")[0] + ".py")).is_file():
+            raise
+    sys.path.insert(0, str(here))
+    try:
+        return importlib.import_module(mod)
+    finally:
+        sys.path.remove(str(here))
+
+
 def load_controller(spec: str, where: str):
     """The controller class named ``module:Class`` (None for 'none')."""
     if spec == "none":
@@ -370,7 +413,7 @@ def load_controller(spec: str, where: str):
         raise RobotError(f"{where}: model.controller: got {spec!r}; allowed: 'none' or "
                          f"'package.module:Class'")
     try:
-        obj = getattr(importlib.import_module(mod), cls)
+        obj = getattr(_import_near(mod, where), cls)
     except (ImportError, AttributeError) as e:
         raise RobotError(f"{where}: model.controller: {spec!r} does not import ({e}); "
                          f"allowed: 'none' or an importable 'package.module:Class'") from None

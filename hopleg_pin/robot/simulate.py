@@ -40,6 +40,7 @@ class RobotSimulation:
     t: np.ndarray = field(repr=False)   # sampled times (s) and states [q, v]
     x: np.ndarray = field(repr=False)
     message: str = ""
+    modes: tuple = field(default=(), repr=False)   # the mode of each sample
 
 
 def simulate_steps(system: WalkerSystem, steps: int, x0: np.ndarray | None = None, *,
@@ -53,7 +54,7 @@ def simulate_steps(system: WalkerSystem, steps: int, x0: np.ndarray | None = Non
     if x.shape != (system.state_dim,):
         raise RobotError(f"start state: got {x.shape[0]} numbers; allowed: "
                          f"{system.state_dim} ([q, v] of the URDF's joints)")
-    recs, pres, ts, xs = [], [], [], []
+    recs, pres, ts, xs, modes = [], [], [], [], []
     t0, status, msg = 0.0, RunStatus.COMPLETED, ""
     runner = hasattr(system, "stance_key")
     key = system.stance_key(x) if runner else STANCE
@@ -68,6 +69,7 @@ def simulate_steps(system: WalkerSystem, steps: int, x0: np.ndarray | None = Non
             if len(tt):
                 ts.append(tt)
                 xs.append(arc.sample(tt, system.state_dim))
+                modes += [arc.mode] * len(tt)
         if run.status is not RunStatus.COMPLETED or not run.events or \
                 run.events[-1].name != p.model.section:
             status = run.status if run.status is not RunStatus.COMPLETED else RunStatus.FELL
@@ -83,4 +85,4 @@ def simulate_steps(system: WalkerSystem, steps: int, x0: np.ndarray | None = Non
             progress(k + 1, steps)
     t = np.concatenate(ts) if ts else np.zeros(0)
     X = np.vstack(xs) if xs else np.zeros((0, system.state_dim))
-    return RobotSimulation(status, tuple(recs), tuple(pres), t, X, msg)
+    return RobotSimulation(status, tuple(recs), tuple(pres), t, X, msg, tuple(modes))

@@ -60,7 +60,8 @@ class WalkerSystem:
         self.controller = None
         if cls is not None:
             try:
-                self.controller = cls(self.body)
+                self.controller = cls(self.body) if params.controller is None else \
+                    cls(self.body, params.controller)
             except Exception as e:   # a user class: any failure is an input error
                 raise RobotError(f"{params.source}: model.controller: "
                                  f"{params.model.controller}(model) failed: {e}") from None
