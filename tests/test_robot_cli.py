@@ -119,4 +119,4 @@ def test_plot_trajectory_of_a_robot(tmp_path):
 def test_a_leg_only_command_names_what_takes_a_robot(cmd):
     r = hopleg(*cmd, "--config", COMPASS)
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert "describes a robot" in r.stderr and "orbit, simulate, sweep, view" in r.stderr
+    assert "describes a robot" in r.stderr and "orbit, simulate, sweep, map, tune, view" in r.stderr
