@@ -27,22 +27,49 @@ def _is_prismatic(shortname: str) -> bool:
     return shortname.startswith("JointModelP") and "Planar" not in shortname
 
 
-def _with_masses(path: Path, masses: dict[str, float], source: str) -> str:
+def generated_urdf(params: RobotParams) -> str | None:
+    """The URDF text of a generator ``model.urdf = "python:module:function"``, called as
+    ``function(params)`` (None: the URDF is a file)."""
+    spec = params.model.urdf
+    if not spec.startswith("python:"):
+        return None
+    from .description import _import_near
+    mod, _, fn = spec[len("python:"):].partition(":")
+    try:
+        gen = getattr(_import_near(mod, params.source), fn)
+    except (ImportError, AttributeError, ValueError) as e:
+        raise RobotError(f"{params.source}: model.urdf: {spec!r} does not import ({e}); "
+                         f"allowed: a URDF file or 'python:module:function'") from None
+    try:
+        text = gen(params)
+    except RobotError:
+        raise
+    except Exception as e:   # a user's generator: any failure is an input error
+        raise RobotError(f"{params.source}: model.urdf: {spec}(params) failed: {e}") from None
+    if not isinstance(text, str):
+        raise RobotError(f"{params.source}: model.urdf: {spec} returned a "
+                         f"{type(text).__name__}; allowed: the URDF text (a str)")
+    return text
+
+
+def _with_masses(text: str, masses: dict[str, float], source: str, name: str) -> str:
     """The URDF text with the named links' masses replaced, their inertias scaled by the
     same ratio (a link of zero mass gets a point mass at its inertial origin)."""
     import xml.etree.ElementTree as ET
+    if not masses:
+        return text
     try:
-        root = ET.parse(path).getroot()
+        root = ET.fromstring(text)
     except ET.ParseError as e:
         raise RuntimeError(str(e)) from None
     links = {ln.get("name"): ln for ln in root.iter("link")}
-    for name, kg in masses.items():
-        if name not in links:
-            raise RobotError(f"{source}: model.mass: link {name!r} is not in {path.name}; "
+    for link, kg in masses.items():
+        if link not in links:
+            raise RobotError(f"{source}: model.mass: link {link!r} is not in {name}; "
                              f"allowed: {', '.join(n for n in links if n)}")
-        inertial = links[name].find("inertial")
+        inertial = links[link].find("inertial")
         if inertial is None:
-            inertial = ET.SubElement(links[name], "inertial")
+            inertial = ET.SubElement(links[link], "inertial")
             ET.SubElement(inertial, "origin", xyz="0 0 0")
         mass = inertial.find("mass")
         if mass is None:
@@ -64,13 +91,19 @@ class RigidModel:
     def __init__(self, params: RobotParams):
         self.params = params
         path = params.urdf_path
-        if not Path(path).is_file():
+        text = generated_urdf(params)
+        if text is None and not Path(path).is_file():
             raise RobotError(f"{params.source}: model.urdf: {str(path)!r} does not exist; "
-                             f"allowed: a URDF file (a path relative to the TOML file)")
+                             f"allowed: a URDF file (a path relative to the TOML file) or "
+                             f"'python:module:function' (a generator)")
         try:
             masses = params.link_masses()
-            self.model = (pin.buildModelFromXML(_with_masses(path, masses, params.source))
-                          if masses else pin.buildModelFromUrdf(str(path)))
+            if text is not None or masses:
+                text = text if text is not None else Path(path).read_text()
+                self.model = pin.buildModelFromXML(_with_masses(text, masses, params.source,
+                                                                path.name))
+            else:
+                self.model = pin.buildModelFromUrdf(str(path))
         except (RuntimeError, ValueError) as e:
             first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise RobotError(f"{params.source}: model.urdf: {str(path)!r} does not parse "

@@ -22,7 +22,8 @@ The controller of a runner is a class built as ``Class(model)`` (a
 (N m or N), where ``mode`` is the :class:`RunnerMode`; optionally ``enter(q, v, phase,
 contact)`` the state it starts a mode in (default None) and ``switches(mode)``, a sequence of
 ``(name, g(q, v) -> float, direction, new_state)``: the mode's state becomes ``new_state``
-where g crosses zero in ``direction`` (-1: from positive to negative, +1, 0: either way).
+(or ``new_state(q, v)`` if it is callable) where g crosses zero in ``direction`` (-1: from
+positive to negative, +1, 0: either way).
 """
 
 from __future__ import annotations
@@ -113,7 +114,8 @@ class RunnerSystem(WalkerSystem):
         for name, g, direction, new_state in (self._switches(key) if self._switches else ()):
             trs.append(Transition(
                 Guard(name, lambda x, g=g: float(g(x[:self.nq], x[self.nq:])), direction),
-                target=lambda x, ns=new_state: key._replace(state=ns)))
+                target=lambda x, ns=new_state: key._replace(
+                    state=ns(x[:self.nq], x[self.nq:]) if callable(ns) else ns)))
         trs.append(Transition(Guard("fall", self.com_height, -1), status=RunStatus.FELL))
         return _Mode(key, lambda x: self.mode_rhs(x, key), tuple(trs), p.limits.max_step_time,
                      timeout)
