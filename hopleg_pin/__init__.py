@@ -6,7 +6,7 @@ no Pinocchio) -> ``studies`` (the leg's orbits, sweeps, maps); ``viz``, ``plots`
 ``cli`` on top.
 
 The names below are loaded on first use, so that ``import hopleg_pin.analysis`` (or
-``hopleg_pin.params``) does not load Pinocchio.
+``hopleg_pin.leg.params``) does not load Pinocchio.
 """
 
 from __future__ import annotations
@@ -23,9 +23,9 @@ _EXPORTS = {
     "ImplausibleRunWarning": "hopleg_pin.api",
     "SimulationResult": "hopleg_pin.hybrid.simulate", "OrbitResult": "hopleg_pin.studies.orbit",
     "SweepResult": "hopleg_pin.studies.sweep",
-    "Params": "hopleg_pin.params", "ParameterError": "hopleg_pin.params",
-    "load_params": "hopleg_pin.params", "replace_path": "hopleg_pin.params",
-    "replace_paths": "hopleg_pin.params", "get_path": "hopleg_pin.params",
+    "Params": "hopleg_pin.leg.params", "load_params": "hopleg_pin.leg.params",
+    "ParameterError": "hopleg_pin.config", "replace_path": "hopleg_pin.config",
+    "replace_paths": "hopleg_pin.config", "get_path": "hopleg_pin.config",
     "InputError": "hopleg_pin.errors",
     # robots as descriptions (hopleg_pin/robot/api.py): the walkers' counterparts
     "gait": "hopleg_pin.robot.api", "gait_sweep": "hopleg_pin.robot.api",

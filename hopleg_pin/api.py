@@ -2,7 +2,7 @@
 
 Every function takes the parameter set the same way:
 
-- ``config``: a :class:`~hopleg_pin.params.Params`, a TOML path, or None (the paper's set;
+- ``config``: a :class:`~hopleg_pin.leg.params.Params`, a TOML path, or None (the paper's set;
   :func:`simulate` also takes a :class:`~hopleg_pin.body.Leg`, e.g. one with a user URDF);
 - ``case``: a named case of the config (``"A"``, ``"B"``, ``"C"``), applied first;
 - ``set``: overrides ``{dotted path: value}`` applied after the case, in the units of the
@@ -33,7 +33,8 @@ from typing import Any, Callable, Literal, Mapping
 import numpy as np
 
 from .errors import InputError
-from .params import Params, get_path, load_params, replace_path, replace_paths
+from .config import get_path, replace_path, replace_paths
+from .leg.params import Params, load_params
 
 __all__ = ["simulate", "orbit", "sweep", "resolve_params", "StartState", "start_state",
            "implausible", "ImplausibleRunWarning", "START_CHOICES"]

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from hopleg_pin import load_params
-from hopleg_pin.params import replace_path
+from hopleg_pin.config import replace_path
 from hopleg_pin.studies.cache import cache_path, load_cache, params_digest, store
 from hopleg_pin.studies.homotopy import (HOLD_ROUTE, KV_ROUTE, PPI_ROUTE, first_orbit,
                                          homotopy_orbit, params_at, start_guess)

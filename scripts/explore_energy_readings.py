@@ -47,7 +47,7 @@ from hopleg_pin import load_params
 from hopleg_pin.control.ground import GroundController
 from hopleg_pin.hybrid import leg_system as ls
 from hopleg_pin.hybrid.simulate import default_touchdown_state, simulate
-from hopleg_pin.params import replace_path
+from hopleg_pin.config import replace_path
 
 _orig = dict(values=GroundController.values, holding_bound=GroundController.holding_bound,
              impact=ls.LegHybridSystem.impact)

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from hopleg_pin import load_params
-from hopleg_pin.params import replace_path
+from hopleg_pin.config import replace_path
 from hopleg_pin.studies.cache import load_cache, params_digest
 from hopleg_pin.studies.homotopy import (KV_ROUTE, PPI_ROUTE, SIM_ROUTE, first_orbit,
                                          homotopy_orbit)

@@ -22,7 +22,7 @@ import pinocchio as pin
 from hopleg_pin import load_params
 from hopleg_pin.body.coords import state_to_pin
 from hopleg_pin.hybrid.simulate import simulate
-from hopleg_pin.params import parse_value, replace_path
+from hopleg_pin.config import parse_value, replace_path
 from hopleg_pin.studies.start import start_orbit
 
 

@@ -49,7 +49,7 @@ def test_mass_matrix_structure(leg, ref, params):
 
 def test_mass_matrix_other_anthropometry():
     """com_fraction != 0.5 and non-bar radii of gyration (de Leva table) also agree."""
-    from hopleg_pin.params import load_params
+    from hopleg_pin.leg.params import load_params
     p = load_params(Path(load_params().source).with_name("deleva1996_male.toml"))
     leg, ref = load_leg(p), RefLeg(p)
     for q, _ in states(leg, 4, seed=7):

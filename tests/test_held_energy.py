@@ -23,7 +23,7 @@ from hopleg_pin.control import FLIGHT, is_stance
 from hopleg_pin.hybrid.engine import HybridRun, central_differences
 from hopleg_pin.hybrid.held_energy import EH, MIDSTANCE, HeldEnergySystem, leg_system
 from hopleg_pin.hybrid.leg_system import LegHybridSystem
-from hopleg_pin.params import replace_path
+from hopleg_pin.config import replace_path
 from hopleg_pin.studies.cache import load_cache
 from hopleg_pin.studies.orbit import UNKNOWNS, OrbitProblem, find_orbit, state_of, unknowns_of
 

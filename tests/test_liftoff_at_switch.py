@@ -29,7 +29,7 @@ from hopleg_pin.control import FLIGHT, is_stance, stance_signs
 from hopleg_pin.hybrid.engine import HybridRun, central_differences
 from hopleg_pin.hybrid.leg_system import _jump_lifts
 from hopleg_pin.hybrid.simulate import hops_of_run
-from hopleg_pin.params import replace_path
+from hopleg_pin.config import replace_path
 from hopleg_pin.studies.cache import load_cache
 from hopleg_pin.studies.orbit import UNKNOWNS, OrbitProblem, find_orbit, unknowns_of
 

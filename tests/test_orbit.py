@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hopleg_pin import load_params
-from hopleg_pin.params import replace_path
+from hopleg_pin.config import replace_path
 from hopleg_pin.analysis import match_multipliers, monodromy_from_run, saltation_matrix
 from hopleg_pin.body.leg import C_PIN, T_PIN
 from hopleg_pin.hybrid.engine import Guard, RunStatus, Transition, run_hybrid

@@ -8,7 +8,7 @@ import math
 import pytest
 
 from hopleg_pin import ParameterError, load_leg, load_params, replace_path
-from hopleg_pin.params import default_config_path
+from hopleg_pin.leg.params import default_config_path
 
 DEFAULT_TEXT = default_config_path().read_text()
 DATA = default_config_path().parent

@@ -129,7 +129,7 @@ def test_fig6_cmske_is_the_kinetic_energy_lost(tmp_path, orbits, system):
 
 def test_fig5_from_an_orbit_json(tmp_path, orbits):
     """--from a directory holding the orbit.json of hopleg orbit --out."""
-    from hopleg_pin.params import params_to_dict
+    from hopleg_pin.leg.params import params_to_dict
     o = orbits("A")
     (tmp_path / "orbit.json").write_text(json.dumps(dict(
         converged=True, stable=o.stable, spectral_radius=o.spectral_radius,

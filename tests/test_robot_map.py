@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from hopleg_pin.errors import InputError
-from hopleg_pin.params import replace_path
+from hopleg_pin.config import replace_path
 from hopleg_pin.robot.description import load_robot
 from hopleg_pin.robot.start import start_gait
 from hopleg_pin.robot.sweep import sweep_gait

@@ -13,7 +13,7 @@ import pinocchio as pin
 import pytest
 
 from hopleg_pin.hybrid.engine import run_hybrid
-from hopleg_pin.params import replace_path
+from hopleg_pin.config import replace_path
 from hopleg_pin.robot.description import RobotError, load_robot
 from hopleg_pin.robot.simulate import simulate_steps, start_state
 from hopleg_pin.robot.start import start_gait
@@ -307,7 +307,7 @@ def test_the_mass_table_sets_the_mass_ratio_as_the_independent_model_has_it():
 def test_set_takes_a_whole_number_for_a_count():
     p = replace_path(load_robot(COMPASS), "model.start_steps", 5)
     assert p.model.start_steps == 5 and isinstance(p.model.start_steps, int)
-    from hopleg_pin.params import ParameterError
+    from hopleg_pin.config import ParameterError
     with pytest.raises(ParameterError, match="whole number"):
         replace_path(p, "model.start_steps", 2.5)
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hopleg_pin.params import replace_path
+from hopleg_pin.config import replace_path
 from hopleg_pin.robot.description import RobotError, load_robot
 from hopleg_pin.robot.orbit import orbit_problem, system_for
 from hopleg_pin.robot.runner import FLIGHT, RunnerMode

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from hopleg_pin.errors import InputError
-from hopleg_pin.params import load_params, replace_path
+from hopleg_pin.config import replace_path
+from hopleg_pin.leg.params import load_params
 from hopleg_pin.studies.cache import cached_guess
 from hopleg_pin.studies.orbit import OrbitProblem, find_orbit, unknowns_of
 from hopleg_pin.studies.sensitivity import check_path, orbit_sensitivities, values_at

@@ -16,7 +16,8 @@ from hopleg_pin.analysis import match_multipliers
 from hopleg_pin.body.leg import Leg
 from hopleg_pin.hybrid.engine import run_hybrid
 from hopleg_pin.hybrid.leg_system import FLIGHT, LegHybridSystem, is_stance
-from hopleg_pin.params import ParameterError, params_from_dict
+from hopleg_pin.config import ParameterError
+from hopleg_pin.leg.params import params_from_dict
 from hopleg_pin.studies.cache import cached_guess, load_cache
 from hopleg_pin.studies.orbit import find_orbit
 from conftest import conservative_params, random_state

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hopleg_pin import load_params
-from hopleg_pin.params import replace_path
+from hopleg_pin.config import replace_path
 from hopleg_pin.studies import start as start_mod
 from hopleg_pin.studies.orbit import OrbitProblem, unknowns_of
 from hopleg_pin.studies.start import nearest_case, start_orbit

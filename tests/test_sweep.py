@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hopleg_pin import load_params
-from hopleg_pin.params import replace_path
+from hopleg_pin.config import replace_path
 from hopleg_pin.studies.cache import load_cache
 from hopleg_pin.analysis import PointKind
 from hopleg_pin.studies.sweep import (INDICATORS, PointStore, SweepPoint, SweepStatus, crossings,

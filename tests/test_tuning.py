@@ -261,7 +261,7 @@ def test_evaluators_travel_to_workers():
     callback stays behind."""
     import pickle
 
-    from hopleg_pin.params import load_params
+    from hopleg_pin.leg.params import load_params
     from hopleg_pin.studies.tuning import OrbitEvaluator, StableWidthEvaluator
     p = load_params()
     for cls in (OrbitEvaluator, StableWidthEvaluator):

@@ -17,7 +17,7 @@ import pinocchio as pin
 from scipy.optimize import brentq
 
 from ..errors import InputError
-from ..params import Params, load_params
+from ..leg.params import Params, load_params
 from .coords import C_PIN, GAMMA_Q, T_INV, T_PIN, from_pin, to_pin  # noqa: F401 (re-export)
 from .energy import Energy
 from .foot import add_heel_frame, ground_of

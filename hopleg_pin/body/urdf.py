@@ -1,4 +1,4 @@
-"""URDF of the leg, generated from a :class:`~hopleg_pin.params.Body`.
+"""URDF of the leg, generated from a :class:`~hopleg_pin.leg.params.Body`.
 
 The tree is rooted at the tiptoe A. Pinocchio's URDF ``planar`` joint ignores its axis (it is
 always the x-y plane), so the sagittal x-z floating base is a chain of two prismatic joints
@@ -17,7 +17,7 @@ paper coordinates.
 
 from __future__ import annotations
 
-from ..params import Body
+from ..leg.params import Body
 
 JOINT_NAMES = ("x_A", "z_A", "foot", "ankle", "knee", "hip")
 POINT_FRAMES = ("A", "B", "C", "D")

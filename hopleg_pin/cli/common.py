@@ -11,7 +11,8 @@ from pathlib import Path
 from ..jsonable import jsonable
 from ..errors import CliError
 from ..files import write_atomic
-from ..params import Params, load_params, parse_value, replace_paths
+from ..config import parse_value, replace_paths
+from ..leg.params import Params, load_params
 
 __all__ = ["add_common", "params_from_args", "set_overrides", "write_atomic", "jsonable",
            "say", "out_dir", "out_file", "interrupted", "HopBar",

@@ -37,7 +37,7 @@ def add_parser(sub) -> None:
 
 def orbit_summary(res, params) -> dict:
     from ..feasibility import is_feasible
-    from ..params import params_to_dict
+    from ..leg.params import params_to_dict
     from ..studies.orbit import orbit_indicators
     out = dict(status=res.status.value, converged=res.converged, stable=res.stable,
                feasible=None,
@@ -67,7 +67,7 @@ def run(args) -> int:
     from . import robot
     if robot.is_robot(args):   # a robot description: the generic machinery
         return robot.orbit(args)
-    from ..params import params_to_dict
+    from ..leg.params import params_to_dict
     from ..studies.start import start_orbit
 
     if args.steps != 1:

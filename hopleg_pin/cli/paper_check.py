@@ -24,7 +24,7 @@ def add_parser(sub) -> None:
 
 
 def score_summary(sc) -> dict:
-    from ..params import params_to_dict
+    from ..leg.params import params_to_dict
     ev = sc.evidence
     cases = {}
     for name, c in ev.cases.items():

@@ -21,7 +21,7 @@ def is_robot(args) -> bool:
 
 
 def robot_params(args):
-    from ..params import replace_paths
+    from ..config import replace_paths
     from ..robot.description import load_robot
     p = load_robot(args.config)
     if getattr(args, "case", None):

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import math
 
-from ..params import params_to_dict
+from ..leg.params import params_to_dict
 from .common import (CliError, HopBar, add_common, jsonable, out_dir, params_from_args, say,
                      write_atomic)
 

@@ -38,7 +38,7 @@ def check_range(p, opt: str, path: str, lo: float, hi: float, step: float,
                 names=("--from", "--to", "--step")) -> float:
     """Check the range options before any work; the parameter's own value (inside the
     range or not: outside, the study walks its branch to the range first)."""
-    from ..params import ParameterError, get_path, replace_path
+    from ..config import ParameterError, get_path, replace_path
     try:
         v0 = get_path(p, path)
     except ParameterError as e:

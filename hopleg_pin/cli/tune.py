@@ -125,7 +125,7 @@ def _kv_range(text):
 def checked_options(args, p):
     """(paths, x0, lo, hi, costs_text) of the options, checked before any work (the leg's
     and a robot's tune alike)."""
-    from ..params import replace_path
+    from ..config import replace_path
     from ..studies.sensitivity import check_path
     paths = [s.strip() for s in args.vary.split(",") if s.strip()]
     if not paths or len(set(paths)) != len(paths):
@@ -176,7 +176,7 @@ def run(args) -> int:
 def _run(args, p, paths, x0, lo, hi, costs_text, width, method, runner, out) -> int:
     import numpy as np
 
-    from ..params import replace_path
+    from ..config import replace_path
     from ..studies.costs import parse_constraints, parse_cost
     from ..studies.start import start_orbit
     from ..studies.tuning import OrbitEvaluator, StableWidthEvaluator

@@ -244,7 +244,7 @@ def _played(player, out) -> int:
 def _robot_main(args, out, err) -> int:
     """``hopleg view --config ROBOT.toml``: a walker of the robot layer (a TOML file with a
     ``[model]`` table), drawn from its URDF (:mod:`hopleg_pin.viz.robot`)."""
-    from ..params import replace_paths
+    from ..config import replace_paths
     from ..robot.description import load_robot
     from ..viz.player import open_viewer
     from ..viz.robot import export_robot_html, play_robot, simulate_for_view

@@ -55,7 +55,7 @@ def _name(o: OrbitPeriod) -> str:
 
 
 def _params_meta(p) -> dict:
-    from ..params import params_to_dict
+    from ..leg.params import params_to_dict
     return params_to_dict(p)
 
 

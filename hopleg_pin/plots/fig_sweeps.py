@@ -29,7 +29,8 @@ LIMIT_LINESTYLE = {"located": ":", "bracketed": (0, (6, 3)), "interpolated": "-.
 
 def params_of(parameters: dict | None):
     """The Params a study echoed (``parameters`` of its JSON), else the paper's."""
-    from ..params import ParameterError, load_params, params_from_dict
+    from ..config import ParameterError
+    from ..leg.params import load_params, params_from_dict
     if not parameters:
         return load_params()
     d = {k: v for k, v in parameters.items() if k != "source"}

@@ -96,7 +96,7 @@ def orbit_period(case: str, params=None, progress=None) -> OrbitPeriod:
     """The orbit of ``case`` (A, B, C of the parameter set, default the paper's) found by
     the commands' start policy (Newton from the cached touchdown state first), analysed,
     and one period of it."""
-    from ..params import load_params
+    from ..leg.params import load_params
     from ..studies.start import start_orbit
     base = params or load_params()
     if case not in base.cases:
@@ -116,7 +116,8 @@ def orbit_period(case: str, params=None, progress=None) -> OrbitPeriod:
 def orbit_period_from_file(path: Path) -> OrbitPeriod:
     """One period of the orbit an ``hopleg orbit --out DIR`` wrote (DIR/orbit.json)."""
     import json
-    from ..params import ParameterError, params_from_dict
+    from ..config import ParameterError
+    from ..leg.params import params_from_dict
     f = Path(path)
     if f.is_dir():
         f = f / "orbit.json"

@@ -341,7 +341,8 @@ def _start(params, case: str, progress=None):
 
 def _compute_record(name: str, store: Path, params, say) -> dict:
     """A JSON study computed into ``store/NAME.json`` (read back if already there)."""
-    from ..params import load_params, params_to_dict, replace_path
+    from ..config import replace_path
+    from ..leg.params import load_params, params_to_dict
     spec = STUDIES[name]
     f = Path(store) / f"{name}.json"
     if f.is_file():
@@ -375,7 +376,7 @@ def _compute_record(name: str, store: Path, params, say) -> dict:
 def compute_study(name: str, store: Path, *, params=None,
                   progress: Callable[[str], None] | None = None):
     """Compute the default study ``name`` into ``store/name`` (resumable) and read it."""
-    from ..params import load_params
+    from ..leg.params import load_params
     from ..studies.stability_map import stability_map
     from ..studies.sweep import PointStore, sweep
     spec = STUDIES[name]

@@ -80,7 +80,7 @@ def simulated_trajectory(params, hops: int, case: str | None = None) -> Trajecto
     """Simulate ``hops`` hops from the default start of ``hopleg simulate`` (the orbit's
     touchdown state where the start policy finds one, else the standing start)."""
     from ..api import simulate
-    from ..params import params_to_dict
+    from ..leg.params import params_to_dict
     if hops < 1:
         raise PlotError(f"--hops: got {hops}; allowed: an integer >= 1")
     res = simulate(params, hops=hops)

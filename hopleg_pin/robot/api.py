@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-from ..params import replace_paths
+from ..config import replace_paths
 from .description import RobotParams, load_robot
 
 __all__ = ["robot_params", "gait", "gait_sweep", "walk"]

@@ -47,7 +47,7 @@ from types import MappingProxyType
 from typing import Any, Mapping
 
 from ..errors import InputError
-from ..params import Ground, ParameterError, _build_optional, _parse_cases, replace_path
+from ..config import Ground, ParameterError, _build_optional, _parse_cases, replace_path
 
 __all__ = ["RobotDescription", "Relabel", "RobotLimits", "RobotParams", "load_robot",
            "has_model", "RobotError"]

@@ -22,7 +22,7 @@ import numpy as np
 from ..analysis import (MAX_EXTRA, MAX_JUMPS, ArclengthPoint, ArclengthStatus, BranchPoint,
                         BranchSolver, PointInfo, PointKind, SectionBranch, SimulationFailed,
                         grid_values, locate_bifurcations, pseudo_arclength, stopped_short)
-from ..params import get_path, replace_path
+from ..config import get_path, replace_path
 from .description import RobotParams
 from .indicators import step_record
 from .orbit import WalkerOrbitProblem, nontrivial_of, orbit_problem, section_multipliers

@@ -20,7 +20,7 @@ from typing import Callable, Mapping
 
 from ..errors import InputError
 from ..files import write_atomic
-from ..params import get_path, replace_path, replace_paths
+from ..config import get_path, replace_path, replace_paths
 from .parallel import CallTask, SerialRunner, run_tasks
 from .sweep import ranges_where
 

@@ -22,7 +22,7 @@ from typing import Callable, Mapping, Sequence
 import numpy as np
 
 from ..errors import InputError
-from ..params import replace_path
+from ..config import replace_path
 from .gait_map import robot_params
 from .tuning import EvalStatus, Evaluation, _nearest, _quiet
 

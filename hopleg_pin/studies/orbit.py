@@ -36,7 +36,7 @@ from ..body.leg import Leg
 from ..hybrid.engine import HybridRun, RunStatus, central_differences, run_hybrid
 from ..hybrid.held_energy import leg_system
 from ..hybrid.simulate import Hop, hops_of_run
-from ..params import Params
+from ..leg.params import Params
 
 __all__ = ["UNKNOWNS", "OrbitProblem", "OrbitResult", "find_orbit", "unknowns_of",
            "state_of", "orbit_indicators"]

@@ -26,7 +26,8 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from ..feasibility import is_feasible
-from ..params import Params, replace_path
+from ..config import replace_path
+from ..leg.params import Params
 from .orbit import OrbitProblem, OrbitResult, find_orbit
 
 __all__ = ["CASES", "Evidence", "Measured", "Claim", "ClaimStatus", "ClaimResult", "Score",

@@ -55,7 +55,7 @@ from types import MappingProxyType
 from typing import Callable, Iterator, Sequence
 
 from ..errors import InputError
-from ..params import Params
+from ..leg.params import Params
 from .continuation import get_path
 from .sweep import PointStore, SweepPoint, SweepResult, sweep
 

@@ -38,7 +38,8 @@ import numpy as np
 from ..analysis import SimulationFailed
 from ..errors import InputError
 from ..hybrid.simulate import hops_of_run
-from ..params import Params, replace_path
+from ..config import replace_path
+from ..leg.params import Params
 from .continuation import get_path
 from .costs import cost_of_transport, positive_work
 from .orbit import OrbitProblem, orbit_indicators, state_of

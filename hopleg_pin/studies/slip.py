@@ -11,7 +11,8 @@ from typing import Callable
 import numpy as np
 
 from ..hybrid.simulate import simulate
-from ..params import load_params, replace_path
+from ..config import replace_path
+from ..leg.params import load_params
 from .cache import load_cache
 from .orbit import UNKNOWNS
 

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from ..params import Params, params_to_dict, replace_path
+from ..config import replace_path
+from ..leg.params import Params, params_to_dict
 from ..files import write_atomic
 from .continuation import get_path
 from .parallel import (Progress, SerialRunner, SweepSpec, _Poller, _Scratch, _sweep_in,

@@ -36,7 +36,7 @@ from enum import Enum
 from pathlib import Path
 from typing import Callable
 
-from ..params import Params
+from ..leg.params import Params
 from . import homotopy
 from .cache import exact_entry, shipped_cases
 from .continuation import differing_numbers, line_walk, parameter_distance

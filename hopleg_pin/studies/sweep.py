@@ -40,7 +40,8 @@ from ..analysis import (ArclengthPoint, ArclengthStatus, Bifurcation, Bifurcatio
 from ..errors import InputError
 from ..feasibility import is_feasible
 from ..files import write_atomic
-from ..params import Params, get_path, params_to_dict, replace_path
+from ..config import get_path, replace_path
+from ..leg.params import Params, params_to_dict
 from .cache import params_digest
 from .continuation import MAX_EXTRA, MAX_JUMPS, OrbitBranch
 from .orbit import SCALE, orbit_indicators, unknowns_of

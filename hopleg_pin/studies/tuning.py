@@ -38,7 +38,8 @@ from scipy.optimize import minimize
 from ..analysis import SimulationFailed, ShootingStatus, newton_solve
 from ..errors import InputError
 from ..files import write_atomic
-from ..params import Params, replace_path
+from ..config import replace_path
+from ..leg.params import Params
 from .cache import params_digest
 from .costs import Constraint, Cost, CostBound
 from .orbit import SCALE, OrbitProblem, state_of, unknowns_of

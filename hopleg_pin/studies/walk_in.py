@@ -26,7 +26,8 @@ import numpy as np
 from ..analysis import ArclengthStatus, PointKind, pseudo_arclength
 from ..errors import InputError
 from ..files import write_atomic
-from ..params import Params, get_path, replace_path
+from ..config import get_path, replace_path
+from ..leg.params import Params
 from .cache import params_digest
 from .continuation import OrbitBranch
 from .orbit import SCALE, state_of, unknowns_of

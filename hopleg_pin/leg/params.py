@@ -1,10 +1,13 @@
-"""Immutable, documented parameter sets loaded from TOML.
+"""The leg's parameter set (Tables 1-3 of the paper and what lies beyond it), loaded from
+TOML by the machinery of :mod:`hopleg_pin.config`: the body, springs, control gains, readings,
+limits and foot contacts, and the named cases.
 
 Every field carries its unit, bounds and a doc string in ``dataclasses.field(metadata=...)``;
 the loader checks each value against them and names the key, the value and what is allowed.
 Angles are degrees in the TOML files (key suffix ``_deg``) and radians in the objects.
-A dotted path (``"control.Kv"``, ``"springs.alpha12_deg"``) is read by :func:`get_path` and
-written by :func:`replace_path`, both in TOML units (angles as ``*_deg`` in degrees).
+A dotted path (``"control.Kv"``, ``"springs.alpha12_deg"``) is read by
+:func:`~hopleg_pin.config.get_path` and written by :func:`~hopleg_pin.config.replace_path`,
+both in TOML units (angles as ``*_deg`` in degrees).
 """
 
 from __future__ import annotations
@@ -18,10 +21,10 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
-from .errors import InputError
+from ..config import (Ground, ParameterError, _build, _build_optional, _p, _parse_cases, _pd,
+                      replace_path)
 
 __all__ = [
-    "ParameterError",
     "Segment",
     "Wheel",
     "Body",
@@ -29,27 +32,13 @@ __all__ = [
     "Control",
     "Readings",
     "Limits",
-    "Ground",
     "Contact",
     "Params",
     "load_params",
+    "params_from_dict",
     "default_config_path",
-    "replace_path",
-    "replace_paths",
-    "get_path",
     "params_to_dict",
 ]
-
-
-class ParameterError(InputError):
-    """A parameter file or value that cannot be used; the message names key, value, allowed."""
-
-
-def _p(doc: str, unit: str, lo: float | None = None, hi: float | None = None, *,
-       lo_open: bool = False, deg: bool = False, choices: tuple[str, ...] | None = None):
-    """Field metadata: documentation, unit, bounds (``lo_open`` excludes ``lo``)."""
-    return field(metadata=dict(doc=doc, unit=unit, lo=lo, hi=hi, lo_open=lo_open,
-                               deg=deg, choices=choices))
 
 
 @dataclass(frozen=True)
@@ -198,25 +187,6 @@ class Limits:
                      lo_open=True)
 
 
-def _pd(default: Any, doc: str, unit: str, lo: float | None = None, hi: float | None = None,
-        *, lo_open: bool = False, deg: bool = False, inf_ok: bool = False):
-    """Field metadata as :func:`_p`, with a default (tables added later are optional in a
-    TOML file, at the value that reproduces the earlier model); ``inf_ok`` admits +inf."""
-    return field(default=default, metadata=dict(doc=doc, unit=unit, lo=lo, hi=hi,
-                                                lo_open=lo_open, deg=deg, choices=None,
-                                                inf_ok=inf_ok))
-
-
-@dataclass(frozen=True)
-class Ground:
-    """The ground: a plane through the origin, inclined by ``slope`` (beyond the paper,
-    docs/beyond.md)."""
-
-    slope: float = _pd(0.0, "inclination of the ground plane, positive uphill toward +x "
-                            "(TOML and --set: slope_deg); gravity stays along world -z",
-                       "rad", math.radians(-30.0), math.radians(30.0), deg=True)
-
-
 @dataclass(frozen=True)
 class Contact:
     """The foot's contacts with the ground (beyond the paper, docs/beyond.md)."""
@@ -267,6 +237,12 @@ class Params:
             p = replace_path(p, path, value)
         return p
 
+    def _check_table(self, table: str) -> None:
+        """After :func:`~hopleg_pin.config.replace_path` changed a value in ``table``: the
+        body's fractions must still add up."""
+        if table == "body":
+            _check_body(self.body)
+
 
 # ---------------------------------------------------------------------------------------------
 # loading and validation
@@ -274,86 +250,6 @@ class Params:
 def default_config_path() -> Path:
     """The paper's parameter set (Tables 1-3) shipped with the package."""
     return Path(str(resources.files("hopleg_pin") / "data" / "zelei2019.toml"))
-
-
-def _check_scalar(key: str, value: Any, f: dataclasses.Field) -> Any:
-    md = f.metadata
-    typ = f.type if isinstance(f.type, str) else f.type.__name__
-    if typ == "str":
-        if not isinstance(value, str):
-            raise ParameterError(f"{key}: got {value!r} ({type(value).__name__}); "
-                                 f"allowed: a string")
-        if md.get("choices") and value not in md["choices"]:
-            raise ParameterError(f"{key}: got {value!r}; allowed: one of "
-                                 f"{', '.join(repr(c) for c in md['choices'])}")
-        return value
-    if typ == "bool":
-        if not isinstance(value, bool):
-            raise ParameterError(f"{key}: got {value!r}; allowed: true or false")
-        return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{key}: got {value!r} ({type(value).__name__}); "
-                             f"allowed: a number in {md['unit']}")
-    v = float(value)
-    unit = "deg" if md.get("deg") else md["unit"]
-    if typ == "int" and not v.is_integer():
-        raise ParameterError(f"{key}: got {value!r}; allowed: a whole number")
-    if not math.isfinite(v) and not (md.get("inf_ok") and v == math.inf):
-        raise ParameterError(f"{key}: got {value!r}; allowed: a finite number in {unit}")
-    if md.get("deg"):
-        v = math.radians(v)
-    lo, hi = md.get("lo"), md.get("hi")
-    conv = math.degrees if md.get("deg") else (lambda x: x)
-    if lo is not None and (v < lo or (md.get("lo_open") and v == lo)):
-        rel = ">" if md.get("lo_open") else ">="
-        raise ParameterError(f"{key}: got {value!r}; allowed: {rel} {conv(lo):g} {unit}")
-    if hi is not None and v > hi:
-        raise ParameterError(f"{key}: got {value!r}; allowed: <= {conv(hi):g} {unit}")
-    return int(v) if typ == "int" else v
-
-
-def _build(cls, table: Mapping[str, Any], prefix: str):
-    if not isinstance(table, Mapping):
-        raise ParameterError(f"{prefix}: got {table!r}; allowed: a table")
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    toml_names = {(f"{n}_deg" if f.metadata.get("deg") else n): n for n, f in fields.items()}
-    unknown = set(table) - set(toml_names)
-    if unknown:
-        k = sorted(unknown)[0]
-        raise ParameterError(f"{prefix}.{k}: unknown key; allowed keys in [{prefix}]: "
-                             f"{', '.join(sorted(toml_names))}")
-    missing = set(toml_names) - set(table)
-    if missing:
-        k = sorted(missing)[0]
-        raise ParameterError(f"{prefix}.{k}: missing; every key of [{prefix}] is required "
-                             f"({fields[toml_names[k]].metadata['doc']}, "
-                             f"{fields[toml_names[k]].metadata['unit']})")
-    kwargs = {}
-    for tkey, name in toml_names.items():
-        f = fields[name]
-        sub = _NESTED.get(cls, {}).get(name)
-        if sub is not None:
-            kwargs[name] = _build(sub, table[tkey], f"{prefix}.{tkey}")
-        else:
-            kwargs[name] = _check_scalar(f"{prefix}.{tkey}", table[tkey], f)
-    return cls(**kwargs)
-
-
-def _build_optional(cls, table: Mapping[str, Any], prefix: str):
-    """A table whose keys have defaults: the missing ones take them."""
-    if not isinstance(table, Mapping):
-        raise ParameterError(f"{prefix}: got {table!r}; allowed: a table")
-    full = {}
-    for f in dataclasses.fields(cls):
-        tkey = f"{f.name}_deg" if f.metadata.get("deg") else f.name
-        dflt = math.degrees(f.default) if f.metadata.get("deg") else f.default
-        full[tkey] = table.get(tkey, dflt)
-    extra = set(table) - set(full)
-    if extra:
-        k = sorted(extra)[0]
-        raise ParameterError(f"{prefix}.{k}: unknown key; allowed keys in [{prefix}]: "
-                             f"{', '.join(sorted(full))}")
-    return _build(cls, full, prefix)
 
 
 _NESTED = {Body: {"foot": Segment, "shank": Segment, "thigh": Segment, "wheel": Wheel}}
@@ -369,32 +265,6 @@ def _check_body(body: Body) -> None:
     if leg >= 1.0:
         raise ParameterError(f"body.*.length_fraction: foot + shank + thigh = {leg:.4f}; "
                              f"allowed: < 1 (the leg is shorter than the body)")
-
-
-def _parse_cases(raw: Any, base: "Params") -> Mapping[str, Mapping[str, Any]]:
-    if not isinstance(raw, Mapping):
-        raise ParameterError(f"cases: got {raw!r}; allowed: a table of named cases")
-    cases: dict[str, dict[str, float]] = {}
-    for name, overrides in raw.items():
-        if not isinstance(overrides, Mapping):
-            raise ParameterError(f"cases.{name}: got {overrides!r}; allowed: a table of "
-                                 f"dotted-path overrides such as Kv = 0.4 under [cases.{name}.control]")
-        flat = _flatten(overrides)
-        for path, value in flat.items():
-            replace_path(base, path, value, key=f"cases.{name}.{path}")  # validates
-        cases[name] = MappingProxyType(flat)
-    return MappingProxyType(cases)
-
-
-def _flatten(d: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        p = f"{prefix}{k}"
-        if isinstance(v, Mapping):
-            out.update(_flatten(v, p + "."))
-        else:
-            out[p] = v
-    return out
 
 
 #: keys added after parameter files and stored studies were written, with the value that
@@ -422,7 +292,7 @@ def params_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Params:
         for (section, key), value in _ADDED_LATER.items():
             if section == name:
                 table.setdefault(key, value)
-        built[name] = _build(cls, table, name)
+        built[name] = _build(cls, table, name, _NESTED)
     for name, cls in optional.items():
         if name in data:
             built[name] = _build_optional(cls, data[name], name)
@@ -451,107 +321,6 @@ def load_params(config: str | Path | None = None) -> Params:
     except tomllib.TOMLDecodeError as e:
         raise ParameterError(f"config: {str(path)!r} is not valid TOML: {e}") from None
     return params_from_dict(data, source=str(path))
-
-
-def _field(obj: Any, name: str, key: str) -> dataclasses.Field:
-    for f in dataclasses.fields(obj):
-        if f.name == name:
-            return f
-    names = [f"{f.name}_deg" if f.metadata.get("deg") else f.name
-             for f in dataclasses.fields(obj) if f.name not in ("cases", "source")]
-    raise ParameterError(f"{key}: unknown parameter {name!r}; allowed: {', '.join(names)}")
-
-
-def _split(path: str, key: str) -> list[str]:
-    parts = path.split(".") if isinstance(path, str) else []
-    if not parts or any(not s for s in parts):
-        raise ParameterError(f"{key}: not a dotted parameter path such as control.Kv")
-    if parts[0] in ("cases", "source"):
-        raise ParameterError(f"{key}: cannot be set; allowed: body.*, springs.*, control.*, "
-                             f"readings.*, limits.*")
-    return parts
-
-
-def _step(obj: Any, name: str, key: str) -> tuple[str, dataclasses.Field]:
-    """The field ``name`` of ``obj`` under the ``_deg`` convention: a field stored in
-    radians is addressed as ``NAME_deg`` (its value in degrees), every other one by name."""
-    deg = name.endswith("_deg")
-    fname = name[:-4] if deg else name
-    f = _field(obj, fname, key)
-    if bool(f.metadata.get("deg")) != deg:
-        want = f"{fname}_deg" if f.metadata.get("deg") else fname
-        raise ParameterError(f"{key}: unknown parameter {name!r}; did you mean {want!r}?")
-    return fname, f
-
-
-def get_path(p: Params, path: str, *, key: str | None = None) -> float:
-    """The numeric value at the dotted ``path`` in TOML units (the reader matching
-    :func:`replace_path`): ``get_path(p, "springs.alpha12_deg")`` is in degrees, so that
-    ``replace_path(p, path, get_path(p, path))`` is ``p`` again. A table, a string or a
-    boolean is refused with a message naming the key (sweeps need numbers)."""
-    key = key or path
-    obj: Any = p
-    parts = _split(path, key)
-    f = None
-    for i, name in enumerate(parts):
-        if not dataclasses.is_dataclass(obj):
-            raise ParameterError(f"{key}: {parts[i - 1]!r} is a value, not a table")
-        fname, f = _step(obj, name, key)
-        obj = getattr(obj, fname)
-    if dataclasses.is_dataclass(obj):
-        raise ParameterError(f"{key}: is a table, not a value; allowed: a numeric "
-                             f"parameter such as {key}.{dataclasses.fields(obj)[0].name}")
-    if isinstance(obj, (bool, str)) or not isinstance(obj, (int, float)):
-        raise ParameterError(f"{key}: is not numeric (a {type(obj).__name__}: {obj!r}); "
-                             f"allowed: a numeric parameter such as control.Kv, control.E0 "
-                             f"or springs.alpha12_deg")
-    return math.degrees(obj) if f.metadata.get("deg") else float(obj)
-
-
-def replace_path(p: Params, path: str, value: Any, *, key: str | None = None) -> Params:
-    """Return a copy of ``p`` with the value at ``path`` (e.g. ``control.Kv``) replaced.
-
-    Values are in TOML units: a field stored in radians is addressed as ``alpha12_deg``.
-    """
-    key = key or path
-    parts = _split(path, key)
-
-    def rec(obj: Any, rest: list[str]) -> Any:
-        fname, f = _step(obj, rest[0], key)
-        if len(rest) == 1:
-            if dataclasses.is_dataclass(getattr(obj, fname)):
-                raise ParameterError(f"{key}: is a table, not a value")
-            return dataclasses.replace(obj, **{fname: _check_scalar(key, value, f)})
-        child = getattr(obj, fname)
-        if not dataclasses.is_dataclass(child):
-            raise ParameterError(f"{key}: {fname!r} is a value, not a table")
-        return dataclasses.replace(obj, **{fname: rec(child, rest[1:])})
-
-    newp = rec(p, parts)
-    if parts[0] == "body":
-        _check_body(newp.body)
-    return newp
-
-
-def replace_paths(p: Params, overrides: Mapping[str, Any] | None) -> Params:
-    """``p`` with every ``path: value`` of ``overrides`` applied by :func:`replace_path`
-    (TOML units: angles as ``*_deg`` in degrees), e.g. ``{"control.Kv": 0.3}``."""
-    if overrides is None:
-        return p
-    if not isinstance(overrides, Mapping):
-        raise ParameterError(f"set: got {overrides!r}; allowed: a mapping of dotted paths to "
-                             f"values, e.g. {{'control.Kv': 0.3}}")
-    for path, value in overrides.items():
-        p = replace_path(p, path, value)
-    return p
-
-
-def parse_value(text: str) -> Any:
-    """A ``--set`` value as TOML would read it (number, bool or quoted/bare string)."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
 
 
 def params_to_dict(p: Params) -> dict[str, Any]:
