@@ -3,13 +3,13 @@
 Every function takes the parameter set the same way:
 
 - ``config``: a :class:`~hopleg_pin.leg.params.Params`, a TOML path, or None (the paper's set;
-  :func:`simulate` also takes a :class:`~hopleg_pin.body.Leg`, e.g. one with a user URDF);
+  :func:`simulate` also takes a :class:`~hopleg_pin.leg.body.Leg`, e.g. one with a user URDF);
 - ``case``: a named case of the config (``"A"``, ``"B"``, ``"C"``), applied first;
 - ``set``: overrides ``{dotted path: value}`` applied after the case, in the units of the
   TOML files, exactly as ``--set PATH=VALUE`` on the command line: ``{"control.Kv": 0.3,
   "springs.alpha12_deg": 85}`` (angles as ``*_deg`` in degrees).
 
-Each returns the frozen result record of its layer (:class:`~hopleg_pin.hybrid.simulate.
+Each returns the frozen result record of its layer (:class:`~hopleg_pin.leg.hybrid.simulate.
 SimulationResult`, :class:`~hopleg_pin.studies.orbit.OrbitResult`,
 :class:`~hopleg_pin.studies.sweep.SweepResult`) with a status; none of them prints.
 ``progress`` callbacks receive the messages the commands print on stderr.
@@ -18,8 +18,8 @@ The start of :func:`simulate`: by default the touchdown state of the periodic or
 requested parameters (Newton from the shipped cached orbit of the case, or of the nearest
 case, as ``hopleg orbit`` starts), so the run shows the hopping motion from its first hop;
 ``start="rest"`` gives the standing start of
-:func:`~hopleg_pin.hybrid.simulate.default_touchdown_state` (a transient: the first flight of
-case A reaches an apex of 2 m) and ``x0=`` any pre-impact touchdown state.
+:func:`~hopleg_pin.leg.hybrid.simulate.default_touchdown_state` (a transient: the first
+flight of case A reaches an apex of 2 m) and ``x0=`` any pre-impact touchdown state.
 """
 
 from __future__ import annotations
@@ -76,8 +76,8 @@ def start_state(p: Params, case: str | None = None, *,
                 progress: Callable[[str], None] | None = None) -> StartState:
     """The default start of a simulation at ``p``: the orbit's touchdown state from the
     cache (one Newton solve; no homotopy), else, saying so, the standing start."""
-    from .body.leg import Leg
-    from .hybrid.simulate import default_touchdown_state
+    from .leg.body.leg import Leg
+    from .leg.hybrid.simulate import default_touchdown_state
 
     if start not in START_CHOICES:
         raise InputError(f"start: got {start!r}; allowed: one of "
@@ -100,7 +100,7 @@ def simulate(config=None, *, case: str | None = None, set: Mapping[str, Any] | N
              start: Literal["orbit", "rest"] = "orbit", sample_dt: float = 1e-3,
              t_max: float | None = None,
              progress: Callable[[int, int], None] | None = None):
-    """Simulate ``hops`` hops; a :class:`~hopleg_pin.hybrid.simulate.SimulationResult`.
+    """Simulate ``hops`` hops; a :class:`~hopleg_pin.leg.hybrid.simulate.SimulationResult`.
 
     Starts from ``x0`` (a pre-impact touchdown state, zA = 0) if given, else by ``start``:
     ``"orbit"`` (default) the orbit's touchdown state (when the cache leads to no orbit:
@@ -108,8 +108,8 @@ def simulate(config=None, *, case: str | None = None, set: Mapping[str, Any] | N
     every touchdown. A completed run that leaves the sensible range (:func:`implausible`)
     warns with :class:`ImplausibleRunWarning`, one warning per kind.
     """
-    from .body.leg import Leg
-    from .hybrid.simulate import simulate as run
+    from .leg.body.leg import Leg
+    from .leg.hybrid.simulate import simulate as run
 
     p = resolve_params(config, case, set)
     leg = config if isinstance(config, Leg) and p is config.params else None

@@ -37,7 +37,7 @@ def _load_old(tree: Path):
 
 def _cases(H):
     from importlib import import_module
-    LHS = import_module(H.__name__ + ".hybrid.leg_system").LegHybridSystem
+    LHS = import_module(H.__name__ + ".leg.hybrid.leg_system").LegHybridSystem
     leg = H.load_leg()
     s = LHS(leg)
     x, xt = benchmark_states(leg)       # the states of bench_jacobians.py
@@ -51,7 +51,7 @@ def _cases(H):
 def _orbit_cases(H):
     from importlib import import_module
     orbit = import_module(H.__name__ + ".studies.orbit")
-    cache = import_module("hopleg_pin.studies.cache").load_cache()
+    cache = import_module("hopleg_pin.leg.cache").load_cache()
     x0 = np.array(cache["A"]["touchdown_state"])
     u = orbit.unknowns_of(x0)
     p = H.load_params().case("A")

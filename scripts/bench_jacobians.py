@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Time the analytic Jacobians of hopleg_pin.hybrid.jacobians against central finite
+"""Time the analytic Jacobians of hopleg_pin.leg.hybrid.jacobians against central finite
 differences (2 x 12 evaluations of the same LegHybridSystem function), per call.
 
     python scripts/bench_jacobians.py [--repeats 15] [--number 300]
@@ -17,9 +17,9 @@ import time
 import numpy as np
 
 from hopleg_pin import load_leg
-from hopleg_pin.hybrid import jacobians as jm
+from hopleg_pin.leg.hybrid import jacobians as jm
 from hopleg_pin.hybrid.engine import central_differences
-from hopleg_pin.hybrid.leg_system import LegHybridSystem
+from hopleg_pin.leg.hybrid.leg_system import LegHybridSystem
 
 
 def fd(f, x, h=1e-5):

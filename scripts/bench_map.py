@@ -37,7 +37,7 @@ import numpy as np
 
 from hopleg_pin import load_params
 from hopleg_pin.studies import orbit as orbit_mod
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.cache import load_cache
 from hopleg_pin.studies.orbit import OrbitProblem, find_orbit
 from hopleg_pin.studies.parallel import PoolRunner, SerialRunner
 from hopleg_pin.studies.stability_map import stability_map, stable_ranges

@@ -20,7 +20,7 @@ import numpy as np
 
 from hopleg_pin import load_params
 from hopleg_pin.analysis import match_multipliers
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.cache import load_cache
 from hopleg_pin.config import replace_path
 from hopleg_pin.studies.homotopy import HOLD_START, first_orbit, params_at
 from hopleg_pin.studies.orbit import OrbitProblem, find_orbit, unknowns_of

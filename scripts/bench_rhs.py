@@ -25,9 +25,9 @@ import pinocchio as pin
 from bench_jacobians import per_call as mean_per_call   # this directory is on sys.path
 
 from hopleg_pin import load_params
-from hopleg_pin.body.coords import state_to_pin
-from hopleg_pin.studies.cache import load_cache
-from hopleg_pin.control import FLIGHT
+from hopleg_pin.leg.body.coords import state_to_pin
+from hopleg_pin.leg.cache import load_cache
+from hopleg_pin.leg.control import FLIGHT
 from hopleg_pin.studies.orbit import OrbitProblem, unknowns_of
 
 

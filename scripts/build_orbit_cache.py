@@ -33,7 +33,7 @@ import numpy as np
 
 from hopleg_pin import load_params
 from hopleg_pin.config import replace_path
-from hopleg_pin.studies.cache import cache_path, load_cache, params_digest, store
+from hopleg_pin.leg.cache import cache_path, load_cache, params_digest, store
 from hopleg_pin.studies.homotopy import (HOLD_ROUTE, KV_ROUTE, PPI_ROUTE, first_orbit,
                                          homotopy_orbit, params_at, start_guess)
 from hopleg_pin.studies.orbit import find_orbit

@@ -2,7 +2,7 @@
 """Does a fork-started worker solve the same orbit as the parent (Pinocchio model built in the parent first)?"""
 import multiprocessing as mp, numpy as np, time
 from hopleg_pin import load_params
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.cache import load_cache
 from hopleg_pin.studies.orbit import find_orbit
 
 p = load_params().case("B"); x0 = np.array(load_cache()["B"]["touchdown_state"])

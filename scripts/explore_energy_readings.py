@@ -20,7 +20,7 @@ unchanged):
 - ``E_frozen_td+``/``E_frozen_td-``: E_law = E just after / before the touchdown impact,
   held for the whole stance (``E_frozen_td+`` is now the exact reading
   ``readings.law_energy_hold = touchdown``, a 13th state with its monodromy:
-  hybrid/held_energy.py; this hack stays for comparison);
+  leg/hybrid/held_energy.py; this hack stays for comparison);
 - ``E_frozen_mid`` (the exact reading ``law_energy_hold = midstance`` differs: it holds
   the touchdown value before mid-stance): E_law = E until mid-stance (the CoM's lowest point, z_G' crossing from
   negative to positive), then held at that value for the rest of the stance. Located on the
@@ -44,9 +44,9 @@ from pathlib import Path
 import numpy as np
 
 from hopleg_pin import load_params
-from hopleg_pin.control.ground import GroundController
-from hopleg_pin.hybrid import leg_system as ls
-from hopleg_pin.hybrid.simulate import default_touchdown_state, simulate
+from hopleg_pin.leg.control.ground import GroundController
+from hopleg_pin.leg.hybrid import leg_system as ls
+from hopleg_pin.leg.hybrid.simulate import default_touchdown_state, simulate
 from hopleg_pin.config import replace_path
 
 _orig = dict(values=GroundController.values, holding_bound=GroundController.holding_bound,
@@ -170,7 +170,7 @@ def sim_row(name: str, case: str, n: int, extra: dict) -> dict:
     p = params_for(case, extra)
     t0 = time.perf_counter()
     with hypothesis(name):
-        from hopleg_pin.body.leg import Leg
+        from hopleg_pin.leg.body.leg import Leg
         leg = Leg(p)
         res = simulate(leg, hops=n, x0=default_touchdown_state(leg), sample_dt=2e-3)
     row = dict(hypothesis=name, case=case, extra=extra, hops=len(res.hops),

@@ -18,7 +18,7 @@ import sys
 from pathlib import Path
 from types import SimpleNamespace
 
-from hopleg_pin.feasibility import is_feasible
+from hopleg_pin.leg.feasibility import is_feasible
 from hopleg_pin.plots.studies import SHORT_TYPE, branch_order
 from hopleg_pin.studies.stability_map import stable_ranges
 

@@ -28,7 +28,7 @@ import numpy as np
 
 from hopleg_pin import load_params
 from hopleg_pin.config import replace_path
-from hopleg_pin.studies.cache import load_cache, params_digest
+from hopleg_pin.leg.cache import load_cache, params_digest
 from hopleg_pin.studies.homotopy import (KV_ROUTE, PPI_ROUTE, SIM_ROUTE, first_orbit,
                                          homotopy_orbit)
 from hopleg_pin.studies.orbit import find_orbit
@@ -55,7 +55,7 @@ READINGS = {
     # the flight dampers (3)-(4) also in the ground phase ("active spring-damper system")
     "stance_dampers = true": {"readings.stance_dampers": True},
     # the law's E held in stance (measured right after the impact, or at the CoM's lowest
-    # point), a 13th state (hybrid/held_energy.py); alone and with the best two switches
+    # point), a 13th state (leg/hybrid/held_energy.py); alone and with the best two switches
     "law_energy_hold = touchdown": {"readings.law_energy_hold": "touchdown"},
     "law_energy_hold = midstance": {"readings.law_energy_hold": "midstance"},
     "touchdown + hip": {"readings.law_energy_hold": "touchdown",

@@ -35,7 +35,7 @@ def main(argv=None) -> int:
                     help="also keep the exported HTML here")
     a = ap.parse_args(argv)
 
-    from hopleg_pin.hybrid.simulate import simulate
+    from hopleg_pin.leg.hybrid.simulate import simulate
     from hopleg_pin.viz import export_html
     from hopleg_pin.viz.browser import find_browser, screenshot
 

@@ -20,8 +20,8 @@ import numpy as np
 import pinocchio as pin
 
 from hopleg_pin import load_params
-from hopleg_pin.body.coords import state_to_pin
-from hopleg_pin.hybrid.simulate import simulate
+from hopleg_pin.leg.body.coords import state_to_pin
+from hopleg_pin.leg.hybrid.simulate import simulate
 from hopleg_pin.config import parse_value, replace_path
 from hopleg_pin.studies.start import start_orbit
 
@@ -57,8 +57,8 @@ def main() -> int:
         orbit = st.orbit
     sim = simulate(p, hops=1, x0=orbit.touchdown_state, sample_dt=1e-3)
     tr = sim.trajectory
-    sysm = __import__("hopleg_pin.hybrid.leg_system", fromlist=["x"]).LegHybridSystem(
-        __import__("hopleg_pin.body.leg", fromlist=["x"]).Leg(p))
+    sysm = __import__("hopleg_pin.leg.hybrid.leg_system", fromlist=["x"]).LegHybridSystem(
+        __import__("hopleg_pin.leg.body.leg", fromlist=["x"]).Leg(p))
     Jr = p.body.wheel.inertia
     X = np.hstack([tr.q, tr.v])
     st_mask, fl_mask = tr.phase == "stance", tr.phase == "flight"

@@ -1,7 +1,7 @@
 """Shared fixtures: the default leg, its hybrid system, and an INDEPENDENT numpy model.
 
 ``RefLeg`` is written from the angle definitions of MODEL_NOTES alone (no Pinocchio, no code
-from ``hopleg_pin.body``): direction angles
+from ``hopleg_pin.leg.body``): direction angles
 
     psi1 = pi - th1           (foot, A -> B)
     psi2 = th12 - th1         (shank, B -> C)
@@ -168,7 +168,7 @@ def ref(params):
 
 @pytest.fixture(scope="session")
 def system(leg):
-    from hopleg_pin.hybrid.leg_system import LegHybridSystem
+    from hopleg_pin.leg.hybrid.leg_system import LegHybridSystem
     return LegHybridSystem(leg)
 
 

@@ -14,7 +14,7 @@ import pytest
 
 import hopleg_pin as hl
 from hopleg_pin import api
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.cache import load_cache
 
 
 def test_names_are_exported_lazily():

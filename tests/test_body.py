@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from hopleg_pin import load_leg
-from hopleg_pin.body.urdf import JOINT_NAMES, urdf_from_body
+from hopleg_pin.leg.body.urdf import JOINT_NAMES, urdf_from_body
 from conftest import RefLeg, random_state
 
 REPO = Path(__file__).resolve().parents[1]
@@ -256,7 +256,7 @@ def test_angular_momentum_conserved_in_free_flight_without_torques():
     """With every control off, only gravity acts from outside: the angular momentum about
     the CoM, L_G = Pi_A - [(G - A) x m v_G]_y, stays constant in flight."""
     from scipy.integrate import solve_ivp
-    from hopleg_pin.hybrid.leg_system import LegHybridSystem
+    from hopleg_pin.leg.hybrid.leg_system import LegHybridSystem
     from conftest import conservative_params
     leg = load_leg(conservative_params())
     sysm = LegHybridSystem(leg)

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hopleg_pin.feasibility import feasibility_text, is_feasible
+from hopleg_pin.leg.feasibility import feasibility_text, is_feasible
 from hopleg_pin.studies.sweep import INDICATORS, SweepPoint, SweepResult
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -249,7 +249,7 @@ def test_a_recorded_walk_in_is_reused_and_a_failed_walk_names_where_it_stopped(t
     from hopleg_pin.analysis import ArclengthResult, ArclengthStatus
     from hopleg_pin.errors import InputError
     from hopleg_pin.studies import walk_in
-    from hopleg_pin.studies.cache import params_digest
+    from hopleg_pin.leg.cache import params_digest
 
     p = load_params().case("A")
     x = tuple(float(i) for i in range(12))

@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from hopleg_pin import load_params
-from hopleg_pin.body.contact import ContactPoint
-from hopleg_pin.body.ground import PlaneGround
-from hopleg_pin.body.leg import Leg
+from hopleg_pin.leg.body.contact import ContactPoint
+from hopleg_pin.leg.body.ground import PlaneGround
+from hopleg_pin.leg.body.leg import Leg
 from hopleg_pin.hybrid.engine import run_hybrid
-from hopleg_pin.hybrid.leg_system import LegHybridSystem, is_stance
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.hybrid.leg_system import LegHybridSystem, is_stance
+from hopleg_pin.leg.cache import load_cache
 from conftest import random_state
 from test_jacobians import assert_close, fd_jac
 

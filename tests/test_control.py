@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from hopleg_pin import load_leg, load_params
-from hopleg_pin.body.coords import T_PIN
+from hopleg_pin.leg.body.coords import T_PIN
 from hopleg_pin.hybrid.engine import run_hybrid
-from hopleg_pin.hybrid.leg_system import LegHybridSystem, is_stance, stance_key
-from hopleg_pin.hybrid.simulate import default_touchdown_state
+from hopleg_pin.leg.hybrid.leg_system import LegHybridSystem, is_stance, stance_key
+from hopleg_pin.leg.hybrid.simulate import default_touchdown_state
 from conftest import ZERO_GAINS, params_with, random_state
 
 

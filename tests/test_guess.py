@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from hopleg_pin.errors import InputError
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.cache import load_cache
 from hopleg_pin.studies.guess import load_guess
 
 X_A = np.array(load_cache()["A"]["touchdown_state"])

@@ -1,6 +1,6 @@
 """Heel contact (issue 12): a second unilateral contact at the heel (``contact.heel``; the
 ankle B, or ``contact.heel_offset`` behind it). Two-point impacts through two Pinocchio
-RigidConstraintModels (body/contact.py ContactSet), checked on a toy rigid bar with known
+RigidConstraintModels (leg/body/contact.py ContactSet), checked on a toy rigid bar with known
 answers, and the momentum balance about the tiptoe across the leg's heel impact."""
 
 from __future__ import annotations
@@ -10,12 +10,12 @@ import pinocchio as pin
 import pytest
 
 from hopleg_pin import load_params, replace_path
-from hopleg_pin.body.contact import ContactPoint, ContactSet, LegContact
-from hopleg_pin.body.coords import state_to_pin
-from hopleg_pin.body.leg import Leg
+from hopleg_pin.leg.body.contact import ContactPoint, ContactSet, LegContact
+from hopleg_pin.leg.body.coords import state_to_pin
+from hopleg_pin.leg.body.leg import Leg
 from hopleg_pin.hybrid.engine import run_hybrid
-from hopleg_pin.hybrid.leg_system import LegHybridSystem, is_stance
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.hybrid.leg_system import LegHybridSystem, is_stance
+from hopleg_pin.leg.cache import load_cache
 
 M_BAR, L_BAR = 2.0, 0.8
 
@@ -176,7 +176,7 @@ def test_passive_drop_every_mode_energy_and_heel_lift_off():
     conserves the energy, every impact loses some, the heel lifts at zero normal force and
     neither point goes below the ground."""
     from conftest import conservative_params
-    from hopleg_pin.hybrid.leg_system import FLIGHT
+    from hopleg_pin.leg.hybrid.leg_system import FLIGHT
     p = replace_path(conservative_params(), "contact.heel", True)
     leg = Leg(p)
     s = LegHybridSystem(leg)

@@ -1,4 +1,4 @@
-"""The readings law_energy_hold = 'touchdown' / 'midstance' (hybrid/held_energy.py): the
+"""The readings law_energy_hold = 'touchdown' / 'midstance' (leg/hybrid/held_energy.py): the
 ground law's E held in stance as a 13th state.
 
 Physics: the held value equals the law's E right after each impact (and at the CoM's lowest
@@ -18,13 +18,13 @@ import pytest
 
 from hopleg_pin import load_leg, load_params
 from hopleg_pin.analysis import monodromy_from_run, poincare_jacobian
-from hopleg_pin.body.coords import NX
-from hopleg_pin.control import FLIGHT, is_stance
+from hopleg_pin.leg.body.coords import NX
+from hopleg_pin.leg.control import FLIGHT, is_stance
 from hopleg_pin.hybrid.engine import HybridRun, central_differences
-from hopleg_pin.hybrid.held_energy import EH, MIDSTANCE, HeldEnergySystem, leg_system
-from hopleg_pin.hybrid.leg_system import LegHybridSystem
+from hopleg_pin.leg.hybrid.held_energy import EH, MIDSTANCE, HeldEnergySystem, leg_system
+from hopleg_pin.leg.hybrid.leg_system import LegHybridSystem
 from hopleg_pin.config import replace_path
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.cache import load_cache
 from hopleg_pin.studies.orbit import UNKNOWNS, OrbitProblem, find_orbit, state_of, unknowns_of
 
 HOLDS = ("touchdown", "midstance")
@@ -82,7 +82,7 @@ def hops(request):
     default reading's orbit, a transient of the held system (its post-impact E rises by 14
     J over the hops for 'touchdown', by 2.3 J for 'midstance')."""
     from conftest import RefLeg
-    from hopleg_pin.hybrid.simulate import simulate
+    from hopleg_pin.leg.hybrid.simulate import simulate
 
     p = _params(request.param)
     assert p.readings.law_kinetic_energy == "T" and p.ground.slope == 0.0   # E = T + U

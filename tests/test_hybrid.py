@@ -11,10 +11,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from hopleg_pin import load_leg, load_params, replace_path
-from hopleg_pin.body.leg import GAMMA_Q, T_INV, T_PIN
+from hopleg_pin.leg.body.leg import GAMMA_Q, T_INV, T_PIN
 from hopleg_pin.hybrid.engine import RunStatus, run_hybrid
-from hopleg_pin.hybrid.leg_system import FLIGHT, LegHybridSystem, is_stance, stance_key
-from hopleg_pin.hybrid.simulate import HOP_KEYS, default_touchdown_state, simulate
+from hopleg_pin.leg.hybrid.leg_system import FLIGHT, LegHybridSystem, is_stance, stance_key
+from hopleg_pin.leg.hybrid.simulate import HOP_KEYS, default_touchdown_state, simulate
 from conftest import conservative_params, random_state
 
 G = 9.81
@@ -409,7 +409,7 @@ def test_variational_run_samples_match_the_plain_run():
     """Variational runs interpolate event-free steps by cubic Hermite (cheaper than DOP853's
     dense output of the n + n^2 system); their samples must match the plain run's, whose
     steps differ, to the integration tolerance's order."""
-    from hopleg_pin.studies.cache import load_cache
+    from hopleg_pin.leg.cache import load_cache
     from hopleg_pin.studies.orbit import OrbitProblem
     p = load_params().case("A")
     prob = OrbitProblem(p)
@@ -449,7 +449,7 @@ def test_stance_force_ratio_is_taken_where_the_ground_pushes_firmly():
     sample here, 1e14 at the lift-off sample itself); the indicator takes the samples with
     F_z >= 5 % of the peak."""
     from hopleg_pin import simulate
-    from hopleg_pin.studies.cache import load_cache
+    from hopleg_pin.leg.cache import load_cache
     p = load_params().case("B")
     res = simulate(p, hops=1, x0=np.array(load_cache()["B"]["touchdown_state"]))
     hop, tr = res.hops[0], res.trajectory

@@ -3,7 +3,7 @@
 The reset used by the simulation is LegHybridSystem.impact (Pinocchio impulseDynamics,
 r_coeff = 0). It is checked against the laws of an impulsive collision (toe stops, q fixed,
 angular momentum about the contact point conserved, the impulse acts only on the contact
-rows), against the closed forms of body/impact.py, and the energy lost against CMSKE (18).
+rows), against the closed forms of leg/body/impact.py, and the energy lost against CMSKE (18).
 """
 
 from __future__ import annotations
@@ -12,10 +12,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from hopleg_pin.body.impact import (cmske, effective_mass, post_impact_velocity,
-                                    projection_matrix)
-from hopleg_pin.body.leg import GAMMA_Q, T_INV
-from hopleg_pin.hybrid.simulate import default_touchdown_state
+from hopleg_pin.leg.body.impact import (cmske, effective_mass, post_impact_velocity,
+                                        projection_matrix)
+from hopleg_pin.leg.body.leg import GAMMA_Q, T_INV
+from hopleg_pin.leg.hybrid.simulate import default_touchdown_state
 from conftest import random_state
 
 N = 10

@@ -3,11 +3,11 @@ differentiate, for every reading that changes a formula (pi_a absolute/relative,
 pi_a_wheel_spin, stance_wheel_angle absolute/hip, energy with/without the springs,
 energy_law sgn/extension_only), at random states and modes and at states of a simulated hop:
 
-- the system (hybrid/jacobians.py, the chain rule): flight_rhs, stance_rhs in every sign
+- the system (leg/hybrid/jacobians.py, the chain rule): flight_rhs, stance_rhs in every sign
   mode, the lift-off guard F_z = stance_accel(...)[1][1], impact;
 - the laws it chains (the calc / calcDiff pairs): both controllers' torques_jacobian in
-  every mode, the gradients of Pi_A and x_G, x_G' (body/momentum.py), of the energy
-  (body/energy.py) and of the springs' torques and energy (body/springs.py).
+  every mode, the gradients of Pi_A and x_G, x_G' (leg/body/momentum.py), of the energy
+  (leg/body/energy.py) and of the springs' torques and energy (leg/body/springs.py).
 
 This replaces the runtime self-check the Jacobian workspace once ran on creation.
 
@@ -23,11 +23,12 @@ import numpy as np
 import pytest
 
 from hopleg_pin import load_params
-from hopleg_pin.body.leg import Leg
-from hopleg_pin.hybrid.jacobians import (LegJacobians, flight_jacobian, flight_rhs_jacobian,
-                                         impact_jacobian, jacobians_for, liftoff_gradient,
-                                         stance_jacobian, stance_rhs_jacobian)
-from hopleg_pin.hybrid.leg_system import LegHybridSystem, is_stance
+from hopleg_pin.leg.body.leg import Leg
+from hopleg_pin.leg.hybrid.jacobians import (LegJacobians, flight_jacobian,
+                                             flight_rhs_jacobian, impact_jacobian,
+                                             jacobians_for, liftoff_gradient, stance_jacobian,
+                                             stance_rhs_jacobian)
+from hopleg_pin.leg.hybrid.leg_system import LegHybridSystem, is_stance
 from conftest import params_with, random_state
 
 RTOL = 1e-6
@@ -117,7 +118,7 @@ def test_pi_a_sign_reversed():
 
 @pytest.fixture(scope="module")
 def hop():
-    from hopleg_pin.hybrid.simulate import simulate
+    from hopleg_pin.leg.hybrid.simulate import simulate
     res = simulate(case="A", hops=1)
     return LegHybridSystem(Leg(res.params)), res.run
 

@@ -24,13 +24,13 @@ import pytest
 
 from hopleg_pin import load_params
 from hopleg_pin.analysis import monodromy_from_run, poincare_jacobian, saltation_matrix
-from hopleg_pin.body.coords import DTH23, DZA
-from hopleg_pin.control import FLIGHT, is_stance, stance_signs
+from hopleg_pin.leg.body.coords import DTH23, DZA
+from hopleg_pin.leg.control import FLIGHT, is_stance, stance_signs
 from hopleg_pin.hybrid.engine import HybridRun, central_differences
-from hopleg_pin.hybrid.leg_system import _jump_lifts
-from hopleg_pin.hybrid.simulate import hops_of_run
+from hopleg_pin.leg.hybrid.leg_system import _jump_lifts
+from hopleg_pin.leg.hybrid.simulate import hops_of_run
 from hopleg_pin.config import replace_path
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.cache import load_cache
 from hopleg_pin.studies.orbit import UNKNOWNS, OrbitProblem, find_orbit, unknowns_of
 
 READINGS = {"readings.law_energy_hold": "touchdown", "readings.law_kinetic_energy": "2T"}
@@ -156,8 +156,8 @@ def test_with_two_contacts_the_switch_releases_only_the_contacts_it_makes_pull()
     transitions do, and the event is named after the first one released (the toe first).
     The forces are set by hand here (the rule, not a trajectory): [toe, heel] in the old
     and in the new mode."""
-    from hopleg_pin.body.leg import Leg
-    from hopleg_pin.hybrid.leg_system import LegHybridSystem
+    from hopleg_pin.leg.body.leg import Leg
+    from hopleg_pin.leg.hybrid.leg_system import LegHybridSystem
 
     p = replace_path(load_params().case("B"), "contact.heel", True)
     s = LegHybridSystem(Leg(p))

@@ -10,9 +10,9 @@ import pytest
 from hopleg_pin import load_params
 from hopleg_pin.config import replace_path
 from hopleg_pin.analysis import match_multipliers, monodromy_from_run, saltation_matrix
-from hopleg_pin.body.leg import C_PIN, T_PIN
+from hopleg_pin.leg.body.leg import C_PIN, T_PIN
 from hopleg_pin.hybrid.engine import Guard, RunStatus, Transition, run_hybrid
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.cache import load_cache
 from hopleg_pin.studies.homotopy import HOLD_START, params_at
 from hopleg_pin.studies.orbit import OrbitProblem, find_orbit, state_of, unknowns_of
 

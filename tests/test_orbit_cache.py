@@ -13,7 +13,7 @@ import pytest
 from hopleg_pin import load_params
 from hopleg_pin.analysis import match_multipliers
 from hopleg_pin.config import replace_path
-from hopleg_pin.studies.cache import load_cache, params_digest
+from hopleg_pin.leg.cache import load_cache, params_digest
 from hopleg_pin.studies.homotopy import HOLD_ROUTE, first_orbit, params_at, start_guess
 from hopleg_pin.studies.orbit import find_orbit
 

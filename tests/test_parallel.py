@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from hopleg_pin import load_params
-from hopleg_pin.studies.cache import load_cache, params_digest
+from hopleg_pin.leg.cache import load_cache, params_digest
 from hopleg_pin.studies.parallel import (PoolRunner, SweepTask, _pack, _unpack, grid_size,
                                          read_points)
 from hopleg_pin.studies.stability_map import stability_map, stable_ranges

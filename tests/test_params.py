@@ -84,7 +84,7 @@ def test_swap_spring_stiffness_reading(tmp_path):
 def test_reading_added_later_defaults_to_the_earlier_behaviour(tmp_path, line, field, before):
     """A file written before a reading existed (the line left out) loads with the value
     that reproduces the model before it, and the orbit-cache digest is unchanged."""
-    from hopleg_pin.studies.cache import params_digest
+    from hopleg_pin.leg.cache import params_digest
     text = DEFAULT_TEXT
     start = text.index(line)
     end = text.index("\n", start) + 1

@@ -9,7 +9,7 @@ import pytest
 from hopleg_pin.errors import InputError
 from hopleg_pin.config import replace_path
 from hopleg_pin.leg.params import load_params
-from hopleg_pin.studies.cache import cached_guess
+from hopleg_pin.leg.cache import cached_guess
 from hopleg_pin.studies.orbit import OrbitProblem, find_orbit, unknowns_of
 from hopleg_pin.studies.sensitivity import check_path, orbit_sensitivities, values_at
 
@@ -70,9 +70,9 @@ def test_sensitivities_match_resolved_orbits():
 def test_positive_work_is_the_integral_of_positive_power(system):
     """W+ of a short flight arc against a fine independent Riemann sum of the definition
     (control torques = total minus springs; power per joint clipped at zero)."""
-    from hopleg_pin.body.leg import T_PIN
+    from hopleg_pin.leg.body.leg import T_PIN
     from hopleg_pin.hybrid.engine import run_hybrid
-    from hopleg_pin.hybrid.leg_system import FLIGHT
+    from hopleg_pin.leg.hybrid.leg_system import FLIGHT
     from hopleg_pin.studies.costs import control_torques, positive_work
 
     q = system.leg.standing_configuration()

@@ -9,9 +9,9 @@ import pytest
 
 from hopleg_pin import load_params, simulate
 from hopleg_pin.config import replace_path
-from hopleg_pin.body.leg import Leg
-from hopleg_pin.hybrid.leg_system import LegHybridSystem, is_stance
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.body.leg import Leg
+from hopleg_pin.leg.hybrid.leg_system import LegHybridSystem, is_stance
+from hopleg_pin.leg.cache import load_cache
 
 
 @pytest.fixture(scope="module")

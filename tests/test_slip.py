@@ -1,4 +1,4 @@
-"""Slip of the tiptoe (issue 12, hybrid/slip.py): ``contact.friction`` mu. mu = inf is the
+"""Slip of the tiptoe (issue 12, leg/hybrid/slip.py): ``contact.friction`` mu. mu = inf is the
 paper's sticking model unchanged; a low mu makes the impact slide (impulse on the cone's
 edge) and the stance slide (friction at the cone's edge against the sliding velocity)."""
 
@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 
 from hopleg_pin import load_params, replace_path
-from hopleg_pin.body.leg import Leg
-from hopleg_pin.hybrid.leg_system import LegHybridSystem
-from hopleg_pin.hybrid.simulate import simulate
-from hopleg_pin.hybrid.slip import is_sliding
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.body.leg import Leg
+from hopleg_pin.leg.hybrid.leg_system import LegHybridSystem
+from hopleg_pin.leg.hybrid.simulate import simulate
+from hopleg_pin.leg.hybrid.slip import is_sliding
+from hopleg_pin.leg.cache import load_cache
 from hopleg_pin.studies.orbit import find_orbit
 
 GOLDEN = Path(__file__).with_name("data") / "orbit_golden.json"

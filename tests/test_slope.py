@@ -13,12 +13,12 @@ import pytest
 
 from hopleg_pin import load_params, replace_path
 from hopleg_pin.analysis import match_multipliers
-from hopleg_pin.body.leg import Leg
+from hopleg_pin.leg.body.leg import Leg
 from hopleg_pin.hybrid.engine import run_hybrid
-from hopleg_pin.hybrid.leg_system import FLIGHT, LegHybridSystem, is_stance
+from hopleg_pin.leg.hybrid.leg_system import FLIGHT, LegHybridSystem, is_stance
 from hopleg_pin.config import ParameterError
 from hopleg_pin.leg.params import params_from_dict
-from hopleg_pin.studies.cache import cached_guess, load_cache
+from hopleg_pin.leg.cache import cached_guess, load_cache
 from hopleg_pin.studies.orbit import find_orbit
 from conftest import conservative_params, random_state
 from test_jacobians import assert_close, fd_jac
@@ -58,7 +58,7 @@ def test_flat_case_unchanged_to_1e12():
     and state (written before issue 12) to 1e-12, and its monodromy equals, to 1e-12, that
     of the system assembled as before issue 12 (the tiptoe alone on the flat ground, world
     datum of gravity)."""
-    from hopleg_pin.body.contact import ContactPoint
+    from hopleg_pin.leg.body.contact import ContactPoint
     from hopleg_pin.studies.orbit import OrbitProblem, unknowns_of
     gold = json.loads(GOLDEN.read_text())["A"]
     p = sloped(load_params().case("A"), 0.0)
@@ -82,7 +82,7 @@ def test_guards_zero_on_the_plane_and_gradients(deg):
     """The toe's and the ankle's touchdown guards are the distance along the normal: zero
     for a point on the plane, the normal offset for a point lifted along the normal."""
     leg = Leg(sloped(load_params(), deg))
-    from hopleg_pin.body.contact import ContactPoint
+    from hopleg_pin.leg.body.contact import ContactPoint
     s = LegHybridSystem(leg, contacts=(ContactPoint("toe", "A", ground=leg_ground(leg)),
                                        ContactPoint("ankle", "B", ground=leg_ground(leg))))
     g = s.ground
@@ -103,7 +103,7 @@ def test_guards_zero_on_the_plane_and_gradients(deg):
 
 
 def leg_ground(leg):
-    from hopleg_pin.body.foot import ground_of
+    from hopleg_pin.leg.body.foot import ground_of
     return ground_of(leg.params)
 
 
@@ -171,7 +171,7 @@ def test_orbit_on_a_slope_fd_monodromy_and_feasibility_above_the_plane():
     assert h.mean_velocity > 0.5
     leg = Leg(p)
     s = LegHybridSystem(leg)
-    from hopleg_pin.hybrid.simulate import simulate
+    from hopleg_pin.leg.hybrid.simulate import simulate
     sim = simulate(p, hops=1, x0=res.touchdown_state)
     x1 = sim.run.events[-1].x_minus
     assert abs(s.contacts[0].height(x1)) < 1e-9

@@ -100,9 +100,9 @@ def test_a_genuine_filippov_sliding_is_still_reported():
 
 def test_case_b_stick_slip_stick_to_the_end_of_the_hop():
     from hopleg_pin import load_params, replace_path
-    from hopleg_pin.hybrid.simulate import simulate
-    from hopleg_pin.hybrid.slip import is_sliding
-    from hopleg_pin.studies.cache import load_cache
+    from hopleg_pin.leg.hybrid.simulate import simulate
+    from hopleg_pin.leg.hybrid.slip import is_sliding
+    from hopleg_pin.leg.cache import load_cache
     p = replace_path(load_params().case("B"), "contact.friction", 1.0)
     sim = simulate(p, hops=1, x0=np.array(load_cache()["B"]["touchdown_state"]))
     assert sim.status == RunStatus.COMPLETED, sim.message
@@ -128,11 +128,11 @@ def test_painleve_inconsistency_is_detected_at_its_threshold():
     paradox): the mode raises ModeInconsistent, the run's status is ``inconsistent``."""
     import pinocchio as pin
     from hopleg_pin import load_params, replace_path
-    from hopleg_pin.body.coords import state_to_pin
-    from hopleg_pin.body.leg import Leg
+    from hopleg_pin.leg.body.coords import state_to_pin
+    from hopleg_pin.leg.body.leg import Leg
     from hopleg_pin.hybrid.engine import ModeInconsistent
-    from hopleg_pin.hybrid.leg_system import LegHybridSystem
-    from hopleg_pin.studies.cache import load_cache
+    from hopleg_pin.leg.hybrid.leg_system import LegHybridSystem
+    from hopleg_pin.leg.cache import load_cache
     x = np.array(load_cache()["B"]["touchdown_state"])
     base = LegHybridSystem(Leg(replace_path(load_params().case("B"), "contact.friction", 1.0)))
     qp, _ = state_to_pin(x)

@@ -12,7 +12,7 @@ import pytest
 
 from hopleg_pin import load_params
 from hopleg_pin.config import replace_path
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.cache import load_cache
 from hopleg_pin.analysis import PointKind
 from hopleg_pin.studies.sweep import (INDICATORS, PointStore, SweepPoint, SweepStatus, crossings,
                                      grid_values, sweep)

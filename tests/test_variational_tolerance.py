@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from hopleg_pin import load_params
-from hopleg_pin.studies.cache import load_cache
+from hopleg_pin.leg.cache import load_cache
 from hopleg_pin.studies.orbit import OrbitProblem, unknowns_of
 
 

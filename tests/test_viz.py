@@ -158,7 +158,7 @@ def test_export_html_is_one_self_contained_file(tmp_path, leg, traj):
 
 
 def test_export_html_accepts_a_simulation_result(tmp_path):
-    from hopleg_pin.hybrid.simulate import simulate
+    from hopleg_pin.leg.hybrid.simulate import simulate
 
     res = simulate(case="A", hops=1)
     path = export_html(res, tmp_path / "a.html")
@@ -228,8 +228,8 @@ def test_cli_orbit_uses_a_provider(tmp_path, leg, capsys):
 
 
 def test_load_trajectory_roundtrip(tmp_path):
-    from hopleg_pin.hybrid.simulate import simulate
-    from hopleg_pin.hybrid.trajectory_io import load_trajectory
+    from hopleg_pin.leg.hybrid.simulate import simulate
+    from hopleg_pin.leg.hybrid.trajectory_io import load_trajectory
 
     tr = simulate(case="A", hops=1, sample_dt=5e-3).trajectory
     for suffix in (".npz", ".csv"):

@@ -22,7 +22,7 @@ def committed_urdf() -> Path:
 
 
 def run(args) -> int:
-    from ..body import load_leg
+    from ..leg.body import load_leg
     p = params_from_args(args)
     leg = load_leg(p)
     b = p.body

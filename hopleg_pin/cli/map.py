@@ -30,7 +30,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..feasibility import FEASIBILITY_RULE
+    from ..leg.feasibility import FEASIBILITY_RULE
     from ..studies.stability_map import render, stability_map
     from ..studies.walk_in import walk_into_range
 

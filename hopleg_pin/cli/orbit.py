@@ -36,7 +36,7 @@ def add_parser(sub) -> None:
 
 
 def orbit_summary(res, params) -> dict:
-    from ..feasibility import is_feasible
+    from ..leg.feasibility import is_feasible
     from ..leg.params import params_to_dict
     from ..studies.orbit import orbit_indicators
     out = dict(status=res.status.value, converged=res.converged, stable=res.stable,
@@ -108,7 +108,7 @@ def run(args) -> int:
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         write_atomic(out / "orbit.json", json.dumps(jsonable(summary), indent=2))
-        from ..hybrid.simulate import simulate
+        from ..leg.hybrid.simulate import simulate
         sim = simulate(p, hops=1, x0=res.touchdown_state)
         sim.trajectory.save(out / "orbit_trajectory.csv")
     if args.json:
@@ -165,7 +165,7 @@ def print_multipliers(s: dict, heading: str = "nontrivial multipliers:") -> None
 
 
 def _print_human(s: dict) -> None:
-    from ..feasibility import feasibility_text
+    from ..leg.feasibility import feasibility_text
     print(f"status: {s['status']}  (|residual| = {s['residual_norm']:.2e}, "
           f"{s['iterations']} Newton iterations)")
     if "period" in s:

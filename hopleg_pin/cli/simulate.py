@@ -39,7 +39,7 @@ def _width(fmt: str, factor) -> int:
 
 def _feasibility_line(hops: list[dict]) -> str:
     """The run's feasibility: its lowest ankle height, in which hop, how many hops dip."""
-    from ..feasibility import feasibility_text
+    from ..leg.feasibility import feasibility_text
     low = min(hops, key=lambda h: h["min_ankle_height"])
     bad = sum(not h["feasible"] for h in hops)
     return (f"feasible: {feasibility_text(low['min_ankle_height'])}, lowest in hop "
@@ -65,7 +65,7 @@ def run(args) -> int:
     if robot.is_robot(args):   # a robot description: the generic machinery
         return robot.simulate(args)
     from ..api import implausible, start_state
-    from ..hybrid.simulate import simulate
+    from ..leg.hybrid.simulate import simulate
     p = params_from_args(args)
     if args.hops < 1:
         raise CliError(f"--hops: got {args.hops}; allowed: an integer >= 1")
@@ -79,7 +79,7 @@ def run(args) -> int:
         bar.close()
     for msg in implausible(res):
         say(f"hopleg simulate: warning: {msg}")
-    from ..feasibility import is_feasible
+    from ..leg.feasibility import is_feasible
     hops = [dict(h, feasible=is_feasible(h["min_ankle_height"])) for h in res.hops_as_dicts()]
     # the run is feasible when every hop is (None: no hop to tell)
     summary = dict(status=res.status.value, message=res.message, start=st.source,

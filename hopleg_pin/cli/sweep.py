@@ -110,7 +110,7 @@ def run(args) -> int:
 
 def _print_table(res, walk=None) -> None:
     from ..analysis import PointKind
-    from ..feasibility import FEASIBILITY_RULE
+    from ..leg.feasibility import FEASIBILITY_RULE
     from ..studies.sweep import ranges_where
     print(f"{res.path:>12s}  stable  radius     v(m/s)  tF/tper  Tc/T(%)  xA-xG(m)  "
           f"zB_min(m)  feasible  apex(m)   (* a point the walk made between grid values)")

@@ -203,7 +203,7 @@ def _run(args, p, paths, x0, lo, hi, costs_text, width, method, runner, out) -> 
 
     def best_run(best):
         # the optimum's orbit, one period, as `hopleg orbit --out` writes it
-        from ..hybrid.simulate import simulate
+        from ..leg.hybrid.simulate import simulate
         pb = p
         for path, v in zip(paths, best.x):
             pb = replace_path(pb, path, float(v))

@@ -17,7 +17,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..body import urdf_from_body
+    from ..leg.body import urdf_from_body
     path = None if args.output in (None, "-") else out_file(args.output, "-o", "hopleg.urdf")
     p = params_from_args(args)
     text = urdf_from_body(p.body)

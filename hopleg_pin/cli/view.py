@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from ..errors import InputError
-from ..hybrid.trajectory_io import load_trajectory
+from ..leg.hybrid.trajectory_io import load_trajectory
 from .common import out_file
 
 __all__ = ["add_parser", "build_parser", "main", "run", "studies_orbit_trajectory"]
@@ -106,7 +106,7 @@ def studies_orbit_trajectory(leg, *, case: str | None = None, periods: int = 3,
     """The periodic orbit of ``leg``'s parameters found by the commands' one start policy
     (:func:`hopleg_pin.studies.start.start_orbit`), simulated for ``periods`` hops from
     its touchdown state."""
-    from ..hybrid.simulate import simulate
+    from ..leg.hybrid.simulate import simulate
     from ..studies.start import start_orbit
 
     st = start_orbit(leg.params, case, analyse=False, progress=progress)
@@ -149,7 +149,7 @@ def main(args=None, *, orbit_trajectory=None, out=None, err=None) -> int:
 
 def _leg(args):
     """The Leg of --config, --case, --set and --urdf (as ``hopleg simulate`` reads them)."""
-    from ..body.leg import Leg
+    from ..leg.body.leg import Leg
     from .common import params_from_args
 
     return Leg(params_from_args(args), args.urdf)
@@ -194,7 +194,7 @@ def _main(args, orbit_trajectory, out, err) -> int:
             print(f"periodic orbit of {what}", file=out)
         else:
             from ..api import implausible, start_state
-            from ..hybrid.simulate import simulate
+            from ..leg.hybrid.simulate import simulate
 
             st = start_state(leg.params, args.case,
                              start="rest" if args.from_rest else "orbit",

@@ -168,7 +168,7 @@ class Readings:
                               "held through the stance) or 'midstance' (the touchdown value "
                               "until the CoM's lowest point, z_G' = 0 upward, then E there, "
                               "held to lift-off); the held value is a 13th state "
-                              "(hybrid/held_energy.py)", "-",
+                              "(leg/hybrid/held_energy.py)", "-",
                               choices=("none", "touchdown", "midstance"))
 
 

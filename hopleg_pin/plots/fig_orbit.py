@@ -28,7 +28,7 @@ _TEX = {"x_A": r"$x_\mathrm{A}$", "z_A": r"$z_\mathrm{A}$", "theta_1": r"$\theta
 
 def leg_points(orbit: OrbitPeriod) -> dict:
     """Positions of A, B, C, D and G (x, z) [m] at every sample of the period."""
-    from ..body.leg import Leg
+    from ..leg.body.leg import Leg
     leg = Leg(orbit.params)
     pts = {k: np.empty((len(orbit.t), 2)) for k in "ABCDG"}
     for i, q in enumerate(orbit.q):
@@ -217,7 +217,7 @@ def fig5(out: Path, *, orbit: OrbitPeriod | None = None, svg: bool = True) -> Fi
 def energies(o: OrbitPeriod):
     """(T, U) [J] at every sample: kinetic (the wheel's spin included) and potential
     (gravity, and the springs unless the reading leaves them out)."""
-    from ..body.leg import Leg
+    from ..leg.body.leg import Leg
     leg = Leg(o.params)
     T = np.array([leg.kinetic_energy(q, v) for q, v in zip(o.q, o.v)])
     U = np.array([leg.potential_energy(q) for q in o.q])

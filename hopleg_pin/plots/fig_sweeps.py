@@ -42,7 +42,7 @@ def params_of(parameters: dict | None):
 
 def standing_energy(params) -> float:
     """U_s: the potential energy standing still at the rest angles [J]."""
-    from ..body.leg import Leg
+    from ..leg.body.leg import Leg
     leg = Leg(params)
     return float(leg.potential_energy(leg.standing_configuration()))
 

@@ -66,7 +66,7 @@ def _thin(t: np.ndarray, always: set, spacing: float) -> np.ndarray:
 
 def _period_from_touchdown(params, x0: np.ndarray, case: str, hop, radius: float,
                            stable: bool, source: str, spacing: float = SPACING) -> OrbitPeriod:
-    from ..hybrid.simulate import simulate
+    from ..leg.hybrid.simulate import simulate
     sim = simulate(params, hops=1, x0=x0)
     if sim.status.value != "completed" or not sim.hops:
         raise PlotError(f"case {case}: one period from the orbit's touchdown state ended "

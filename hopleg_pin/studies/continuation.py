@@ -24,7 +24,7 @@ import numpy as np
 
 from ..analysis import (MAX_EXTRA, MAX_JUMPS, ArclengthResult, ArclengthStatus, PointInfo,
                         SectionBranch, jump_beyond, pseudo_arclength, stopped_short)
-from ..hybrid.simulate import Hop, hops_of_run
+from ..leg.hybrid.simulate import Hop, hops_of_run
 from ..config import get_path, replace_path
 from ..leg.params import Params
 from .orbit import SCALE, OrbitProblem, OrbitResult, find_orbit, state_of, unknowns_of

@@ -42,10 +42,10 @@ from typing import Hashable, Mapping
 
 import numpy as np
 
-from ..body.leg import T_PIN
+from ..leg.body.leg import T_PIN
 from ..errors import InputError
 from ..hybrid.engine import HybridRun
-from ..hybrid.leg_system import LegHybridSystem
+from ..leg.hybrid.leg_system import LegHybridSystem
 
 __all__ = ["Term", "Cost", "Constraint", "CostBound", "parse_cost", "parse_constraints", "control_torques",
            "positive_work", "cost_of_transport", "ALIASES", "TERM_DOCS"]

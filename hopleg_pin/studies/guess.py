@@ -9,7 +9,7 @@
 - any other file: 12 numbers separated by spaces, commas or new lines.
 
 The state is the pre-impact touchdown state in the paper's coordinates (SI units, angles
-in rad, the order of :mod:`hopleg_pin.body.coords`).
+in rad, the order of :mod:`hopleg_pin.leg.body.coords`).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..body.coords import NX
+from ..leg.body.coords import NX
 from ..errors import InputError
 
 __all__ = ["load_guess"]

@@ -38,12 +38,12 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..analysis import ArclengthStatus, pseudo_arclength
-from ..body.leg import Leg
+from ..leg.body.leg import Leg
 from ..files import write_atomic
-from ..hybrid.simulate import default_touchdown_state, simulate
+from ..leg.hybrid.simulate import default_touchdown_state, simulate
 from ..config import get_path, replace_path
 from ..leg.params import Params
-from .cache import params_digest
+from ..leg.cache import params_digest
 from .continuation import MAX_EXTRA, MAX_JUMPS, OrbitBranch, jump_beyond, stopped_short
 from .orbit import SCALE, OrbitResult, find_orbit, unknowns_of
 

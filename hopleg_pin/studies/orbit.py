@@ -30,12 +30,12 @@ import numpy as np
 
 from ..analysis import (FloquetResult, SectionProblem, ShootingResult, ShootingStatus,
                         floquet, match_multipliers, newton_solve)
-from ..body.coords import (DTH1, DTH12, DTH23, DTHR, DXA, DZA, NX, TH1, TH12, TH23, THR, XA,
-                           ZA)
-from ..body.leg import Leg
+from ..leg.body.coords import (DTH1, DTH12, DTH23, DTHR, DXA, DZA, NX, TH1, TH12, TH23, THR,
+                               XA, ZA)
+from ..leg.body.leg import Leg
 from ..hybrid.engine import HybridRun, RunStatus, central_differences, run_hybrid
-from ..hybrid.held_energy import leg_system
-from ..hybrid.simulate import Hop, hops_of_run
+from ..leg.hybrid.held_energy import leg_system
+from ..leg.hybrid.simulate import Hop, hops_of_run
 from ..leg.params import Params
 
 __all__ = ["UNKNOWNS", "OrbitProblem", "OrbitResult", "find_orbit", "unknowns_of",

@@ -25,7 +25,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from ..feasibility import is_feasible
+from ..leg.feasibility import is_feasible
 from ..config import replace_path
 from ..leg.params import Params
 from .orbit import OrbitProblem, OrbitResult, find_orbit
@@ -200,7 +200,7 @@ def gather(params: Params, *, finder: Finder = default_finder, points: bool = Tr
         o = found[name].orbit
         say(f"paper-check: case {name}: " + (f"radius {o.spectral_radius:.3f}, v "
             f"{o.hop.mean_velocity:+.3f} m/s ({route})" if o is not None else route))
-    from ..body.leg import Leg
+    from ..leg.body.leg import Leg
     leg = Leg(params)
     us = float(leg.potential_energy(leg.standing_configuration()))
     e0_branch = below = kv_narrow = None

@@ -37,7 +37,7 @@ import numpy as np
 
 from ..analysis import SimulationFailed
 from ..errors import InputError
-from ..hybrid.simulate import hops_of_run
+from ..leg.hybrid.simulate import hops_of_run
 from ..config import replace_path
 from ..leg.params import Params
 from .continuation import get_path

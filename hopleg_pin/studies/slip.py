@@ -10,10 +10,10 @@ from typing import Callable
 
 import numpy as np
 
-from ..hybrid.simulate import simulate
+from ..leg.hybrid.simulate import simulate
 from ..config import replace_path
 from ..leg.params import load_params
-from .cache import load_cache
+from ..leg.cache import load_cache
 from .orbit import UNKNOWNS
 
 __all__ = ["MUS", "needed", "below", "slip_study"]

@@ -124,7 +124,7 @@ def _grid_points(params: Params, path: str, grid) -> int:
 def render(m: StabilityMap) -> str:
     """The map as text: one row per y value (top = largest), one column per x value.
     ``+`` stable forward (v > 0), ``-`` stable backward, ``o`` stable with |v| < 0.05 m/s,
-    ``#`` stable and feasible (min z_B > 0, :mod:`hopleg_pin.feasibility`), ``x``
+    ``#`` stable and feasible (min z_B > 0, :mod:`hopleg_pin.leg.feasibility`), ``x``
     unstable, blank: no orbit found."""
     ys = sorted({round(pt.value, 9) for c in m.columns for pt in c.sweep.grid_points},
                 reverse=True)

@@ -38,7 +38,7 @@ from typing import Callable
 
 from ..leg.params import Params
 from . import homotopy
-from .cache import exact_entry, shipped_cases
+from ..leg.cache import exact_entry, shipped_cases
 from .continuation import differing_numbers, line_walk, parameter_distance
 from .orbit import OrbitResult, find_orbit, unknowns_of
 

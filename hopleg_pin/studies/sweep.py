@@ -38,11 +38,11 @@ from ..analysis import (ArclengthPoint, ArclengthStatus, Bifurcation, Bifurcatio
                         BranchPoint, BranchSolver, PointKind, grid_values, locate_bifurcations,
                         pseudo_arclength)
 from ..errors import InputError
-from ..feasibility import is_feasible
+from ..leg.feasibility import is_feasible
 from ..files import write_atomic
 from ..config import get_path, replace_path
 from ..leg.params import Params, params_to_dict
-from .cache import params_digest
+from ..leg.cache import params_digest
 from .continuation import MAX_EXTRA, MAX_JUMPS, OrbitBranch
 from .orbit import SCALE, orbit_indicators, unknowns_of
 

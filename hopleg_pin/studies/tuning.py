@@ -40,7 +40,7 @@ from ..errors import InputError
 from ..files import write_atomic
 from ..config import replace_path
 from ..leg.params import Params
-from .cache import params_digest
+from ..leg.cache import params_digest
 from .costs import Constraint, Cost, CostBound
 from .orbit import SCALE, OrbitProblem, state_of, unknowns_of
 from .parallel import CallTask, SerialRunner, pack_params, unpack_params

@@ -28,7 +28,7 @@ from ..errors import InputError
 from ..files import write_atomic
 from ..config import get_path, replace_path
 from ..leg.params import Params
-from .cache import params_digest
+from ..leg.cache import params_digest
 from .continuation import OrbitBranch
 from .orbit import SCALE, state_of, unknowns_of
 

@@ -1,7 +1,7 @@
 """play() in a live Meshcat viewer, export_html() to one offline file.
 
 Both take any trajectory with ``t``, ``q`` (paper coordinates, N x 6), ``phase`` and
-``events`` — a :class:`~hopleg_pin.hybrid.simulate.Trajectory`, a ``SimulationResult``
+``events`` — a :class:`~hopleg_pin.leg.hybrid.simulate.Trajectory`, a ``SimulationResult``
 (its ``.trajectory`` and ``.params`` are used) or a periodic orbit's samples. meshcat and
 ``pinocchio.visualize`` are imported only when called.
 """
@@ -36,7 +36,7 @@ def leg_for(trajectory, leg=None, config=None, case: str | None = None):
     """The Leg to draw ``trajectory`` with: ``leg`` if given; else the parameters a
     SimulationResult carries; else ``config`` (TOML path, Params or None = the paper) with
     ``case`` applied."""
-    from ..body.leg import Leg, load_leg
+    from ..leg.body.leg import Leg, load_leg
 
     if leg is not None:
         return leg

@@ -1,10 +1,10 @@
 """The leg as a Pinocchio model, seen in the paper's coordinates.
 
 Paper coordinates (MODEL_NOTES): ``q = [xA, zA, th1, th12, th23, thr]`` with thr the absolute
-wheel angle; the map to Pinocchio's joint coordinates is body/coords.py (q_pin = T q + c).
+wheel angle; the map to Pinocchio's joint coordinates is leg/body/coords.py (q_pin = T q + c).
 Every quantity here is computed by Pinocchio and returned in paper coordinates; the energy,
-Pi_A and the springs are the objects of body/energy.py, body/momentum.py and body/springs.py
-(each beside its gradient), which the hybrid system uses too.
+Pi_A and the springs are the objects of leg/body/energy.py, leg/body/momentum.py and
+leg/body/springs.py (each beside its gradient), which the hybrid system uses too.
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import brentq
 
-from ..errors import InputError
-from ..leg.params import Params, load_params
+from ...errors import InputError
+from ..params import Params, load_params
 from .coords import C_PIN, GAMMA_Q, T_INV, T_PIN, from_pin, to_pin  # noqa: F401 (re-export)
 from .energy import Energy
 from .foot import add_heel_frame, ground_of
@@ -59,7 +59,7 @@ class Leg:
         names = tuple(self.model.names[1:])
         if names != JOINT_NAMES or self.model.nq != 6 or self.model.nv != 6:
             raise InputError(f"urdf: joints are {names} (nq={self.model.nq}); allowed: the "
-                             f"chain {JOINT_NAMES} of 1-DoF joints (see body/urdf.py)")
+                             f"chain {JOINT_NAMES} of 1-DoF joints (see leg/body/urdf.py)")
         for n in POINT_FRAMES:
             if not self.model.existFrame(n):
                 raise InputError(f"urdf: frame {n!r} missing; allowed: a URDF with frames "
@@ -97,7 +97,7 @@ class Leg:
 
     def potential_energy(self, q: np.ndarray) -> float:
         """U: gravity, plus the springs unless the reading leaves them out [J] (E at rest,
-        from the one energy of body/energy.py)."""
+        from the one energy of leg/body/energy.py)."""
         return self.energy_model.value(np.concatenate([q, np.zeros(6)]))
 
     def kinetic_energy(self, q: np.ndarray, v: np.ndarray) -> float:
@@ -106,7 +106,7 @@ class Leg:
         return float(pin.computeKineticEnergy(self.model, self.data, qp, vp))
 
     def energy(self, q: np.ndarray, v: np.ndarray) -> float:
-        """E = T + U, the energy the ground controller regulates [J] (body/energy.py)."""
+        """E = T + U, the energy the ground controller regulates [J] (leg/body/energy.py)."""
         return self.energy_model.value(np.concatenate([q, v]))
 
     # ---------------------------------------------------------------- kinematics

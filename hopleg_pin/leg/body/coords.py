@@ -31,7 +31,7 @@ NQ, NX = 6, 12
 # ---- Pinocchio joint indices of the actuated joints (torque vectors are in joint order)
 ANKLE, KNEE, HIP = 3, 4, 5
 
-# q_pin = T q + c (see body/urdf.py for the link frames this follows from)
+# q_pin = T q + c (see leg/body/urdf.py for the link frames this follows from)
 T_PIN = np.array([
     [1, 0, 0, 0, 0, 0],     # x_A
     [0, 1, 0, 0, 0, 0],     # z_A

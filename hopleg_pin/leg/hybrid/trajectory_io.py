@@ -1,10 +1,11 @@
-"""Reading back a trajectory written by :meth:`~hopleg_pin.hybrid.simulate.Trajectory.save`."""
+"""Reading back a trajectory written by
+:meth:`~hopleg_pin.leg.hybrid.simulate.Trajectory.save`."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import InputError
+from ...errors import InputError
 
 __all__ = ["load_trajectory"]
 

@@ -94,7 +94,7 @@ class GroundController:
     def energy_torque_column(self, mode) -> np.ndarray:
         """d tau / d E (6,), Pinocchio joint order [N m / J]: the derivative of
         :meth:`values` in the E it is given (-P_E s12, -P_E s23 on ankle and knee). A held E
-        (reading ``law_energy_hold``, hybrid/held_energy.py) is a state of its own; this is
+        (reading ``law_energy_hold``, leg/hybrid/held_energy.py) is a state of its own; this is
         its column in the Jacobian."""
         s12, s23 = self._mode_signs(mode)
         col = np.zeros(6)

@@ -38,7 +38,8 @@ import pinocchio as pin
 
 from ..body.coords import NQ, NX, T_INV, state_to_pin
 from ..control import FLIGHT, is_stance, stance_signs
-from .engine import Guard, ModeInconsistent, RunStatus, Transition, central_differences
+from ...hybrid.engine import (Guard, ModeInconsistent, RunStatus, Transition,
+                              central_differences)
 
 __all__ = ["SlipModel", "is_sliding", "sliding_sign"]
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..ground import impact_projection
+from ...ground import impact_projection
 from .leg import GAMMA_Q
 
 __all__ = ["projection_matrix", "post_impact_velocity", "cmske", "effective_mass",

@@ -17,9 +17,9 @@ import numpy as np
 from ..body.coords import GAMMA_Q, NQ, NX, XA, ZA
 from ..body.impact import cmske, friction_needed
 from ..body.leg import Leg, load_leg
-from ..errors import InputError
-from ..leg.params import Params
-from .engine import EventRecord, HybridRun, RunStatus, run_hybrid
+from ...errors import InputError
+from ..params import Params
+from ...hybrid.engine import EventRecord, HybridRun, RunStatus, run_hybrid
 from .held_energy import leg_system
 from .leg_system import FLIGHT, LegHybridSystem, is_stance
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..leg.params import Params, params_to_dict
+from .params import Params, params_to_dict
 from ..files import write_atomic
 
 __all__ = ["cache_path", "load_cache", "cached_guess", "exact_entry", "shipped_cases", "shipped_configs",
@@ -78,7 +78,7 @@ def exact_entry(p: Params, path: Path | None = None):
 def shipped_configs() -> list[Path]:
     """The leg's parameter files shipped with the package (the default one first; the
     robot descriptions, files with a ``[model]`` table, are not the leg's)."""
-    from ..leg.params import default_config_path
+    from .params import default_config_path
     from ..robot.description import has_model
     first = default_config_path()
     return [first] + sorted(p for p in first.parent.glob("*.toml")
@@ -89,7 +89,7 @@ def shipped_cases(path: Path | None = None) -> list:
     """[(entry name, case name, config stem, parameters, touchdown state)] of the cache
     entries converged at exactly the parameters of a named case of a shipped parameter
     file: the orbits whose parameters are known, so that a walk can start from them."""
-    from ..leg.params import load_params
+    from .params import load_params
     by_digest = {e.get("params_digest"): (k, e) for k, e in load_cache(path).items()}
     out = []
     for config in shipped_configs():

@@ -44,7 +44,7 @@ import numpy as np
 from ..body.coords import NX
 from ..body.momentum import ComVerticalVelocity
 from ..control import FLIGHT, GroundController, hip_rest_angle, is_stance
-from .engine import Guard, Transition, _identity, central_differences
+from ...hybrid.engine import Guard, Transition, _identity, central_differences
 from .leg_system import LegHybridSystem, _Mode
 
 __all__ = ["HOLDS", "HeldEnergy", "HeldEnergySystem", "leg_system"]

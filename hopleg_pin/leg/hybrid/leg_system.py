@@ -1,11 +1,11 @@
 """The leg as a hybrid system, assembled from body + contacts + ground + controllers.
 
-State ``x = [q, v]`` in paper coordinates (12 numbers; named indices in body/coords.py).
-Modes (keys in control/modes.py):
+State ``x = [q, v]`` in paper coordinates (12 numbers; named indices in leg/body/coords.py).
+Modes (keys in leg/control/modes.py):
 
-- ``FLIGHT``: the free floating leg (10)/(12) under the flight laws (control/flight.py);
+- ``FLIGHT``: the free floating leg (10)/(12) under the flight laws (leg/control/flight.py);
 - ``("stance", s12, s23)``: the primary contact (the tiptoe) pinned (13), the ground laws
-  (control/ground.py) with the sign state ``s12 = sgn(th12')``, ``s23 = sgn(th23')`` held
+  (leg/control/ground.py) with the sign state ``s12 = sgn(th12')``, ``s23 = sgn(th23')`` held
   explicitly; a zero crossing of th12' or th23' is a transition to the stance mode with that
   sign flipped (g_x = I, f+ != f-), or to a stuck mode (sign 0, Filippov sliding);
 - ``("stance", s12, s23, contacts)``: another set of active contacts.
@@ -20,9 +20,9 @@ from pushing to pulling is that contact's lift-off at the switch's instant (a un
 contact cannot pull; the leg is then in flight), recorded as event 'liftoff' with guard
 'switch_th..' (:meth:`LegHybridSystem._unilateral`).
 
-The right-hand sides here and their Jacobians (hybrid/jacobians.py, the chain rule through
-Pinocchio's derivatives) call the same law objects: springs, energy and Pi_A (body/), the
-flight and ground controllers (control/).
+The right-hand sides here and their Jacobians (leg/hybrid/jacobians.py, the chain rule through
+Pinocchio's derivatives) call the same law objects: springs, energy and Pi_A (leg/body/), the
+flight and ground controllers (leg/control/).
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ from ..body.momentum import TiptoeMomentum
 from ..body.springs import JointSprings
 from ..control import (FLIGHT, FlightController, GroundController, hip_rest_angle, is_stance,
                        stance_contacts, stance_key, stance_signs)
-from .engine import Guard, RunStatus, Transition, central_differences
+from ...hybrid.engine import Guard, RunStatus, Transition, central_differences
 from .slip import SlipModel, is_sliding
 
 __all__ = ["FLIGHT", "LegHybridSystem", "stance_key", "is_stance", "stance_signs"]
@@ -61,7 +61,7 @@ class LegHybridSystem:
     ``contacts``: the contact points (default: the tiptoe A on ``ground``); the first is the
     primary one (named ``"toe"``: events 'touchdown' / 'liftoff', the 3-element stance
     keys). ``ground``: the ground of the default contact (default: ``params.ground``; the
-    default contacts are those of ``params.contact``, body/foot.py).
+    default contacts are those of ``params.contact``, leg/body/foot.py).
     ``flight`` / ``ground_law``: controllers with ``torques(x, mode)`` and
     ``torques_jacobian(x, mode)`` (default: the paper's laws from the parameters).
     """
@@ -92,7 +92,7 @@ class LegHybridSystem:
             raise ValueError(f"readings.law_energy_hold: {p.readings.law_energy_hold!r} holds "
                              f"the law's E as a 13th state; LegHybridSystem is the 12-state "
                              f"system (allowed here: 'none'); build the leg's system with "
-                             f"hopleg_pin.hybrid.held_energy.leg_system(leg)")
+                             f"hopleg_pin.leg.hybrid.held_energy.leg_system(leg)")
         self.law_energy = self.energy_model if p.readings.law_kinetic_energy == "T" else \
             Energy(self.model, self.data, self.springs, p.readings.energy_includes_springs,
                    self.ground, kinetic_factor=2.0)
@@ -121,12 +121,12 @@ class LegHybridSystem:
         self._flight_transitions = (*(self._touchdown(c.name, ()) for c in self.contacts),
                                     *self._fall)
         self._jacobians = None
-        #: the tiptoe's slip on a ground of finite friction (hybrid/slip.py); None: it sticks
+        #: the tiptoe's slip on a ground of finite friction (leg/hybrid/slip.py); None: sticks
         mu = p.contact.friction
         self.slip = SlipModel(self, mu) if math.isfinite(mu) else None
 
     #: the length of the state the engine integrates: x itself (a hold reading of the law's
-    #: E adds the held value, hybrid/held_energy.py)
+    #: E adds the held value, leg/hybrid/held_energy.py)
     state_dim = NX
 
     def engine_state(self, x: np.ndarray) -> np.ndarray:
@@ -179,7 +179,7 @@ class LegHybridSystem:
 
     @property
     def jacobians(self):
-        """The analytic-Jacobian workspace of this system (hybrid/jacobians.py)."""
+        """The analytic-Jacobian workspace of this system (leg/hybrid/jacobians.py)."""
         if self._jacobians is None:
             from .jacobians import LegJacobians
             self._jacobians = LegJacobians(self)
@@ -440,7 +440,7 @@ class LegHybridSystem:
     def impact(self, x: np.ndarray, contacts: tuple[str, ...] | None = None) -> np.ndarray:
         """Touchdown reset (16): q unchanged, v+ from Pinocchio's impulseDynamics with the
         contacts that hold after it (default: the primary one); with finite friction an
-        impulse outside the cone makes it a sliding impact (hybrid/slip.py)."""
+        impulse outside the cone makes it a sliding impact (leg/hybrid/slip.py)."""
         if self._slips_at_impact(x, contacts):
             return self.slip.sliding_impact(x)[0]
         cs = self.contact_set(contacts or self.primary)
@@ -534,7 +534,7 @@ class _Mode:
                  max_duration: float, timeout_status: RunStatus, rhs_jac_fn=None,
                  analytic: bool = False):
         self.key = key
-        #: the Jacobian is the analytic chain rule of hybrid/jacobians.py (not differences)
+        #: the Jacobian is the analytic chain rule of leg/hybrid/jacobians.py (not differences)
         self.analytic = analytic
         self.rhs = rhs
         self.transitions = transitions

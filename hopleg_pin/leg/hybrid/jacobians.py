@@ -3,8 +3,9 @@ derivatives, nothing else.
 
 The laws are not written here: the joint torques and their Jacobians come from the same
 objects the right-hand sides call (``system.springs``, ``system.flight_controller``,
-``system.ground_controller``, which measure through body/momentum.py and body/energy.py).
-With ``q_pin = T q + c``, ``v_pin = T v`` (T constant, body/coords.py)::
+``system.ground_controller``, which measure through leg/body/momentum.py and
+leg/body/energy.py).
+With ``q_pin = T q + c``, ``v_pin = T v`` (T constant, leg/body/coords.py)::
 
     qdd = T^-1 a(q_pin, v_pin, tau(x))
     d qdd/dx = T^-1 ([da/dq_pin, da/dv_pin] K + da/dtau dtau/dx),   K = blockdiag(T, T)
@@ -18,7 +19,7 @@ computed as one product ``T^-1 [da/dq_pin, da/dv_pin, da/dtau] [K; dtau/dx]``.
   lift-off guard), from the contact-force derivatives;
 - :meth:`LegJacobians.impact_jacobian` -- the touchdown reset (16), from the impulse
   derivatives (``data.ddq_dq = dv+/dq``, ``data.ddq_dv = dv+/dv- - I``; pin 4.1's stale
-  ``dvc_dq`` columns are reset in body/contact.py).
+  ``dvc_dq`` columns are reset in leg/body/contact.py).
 
 Every Jacobian is checked against central differences of the function it differentiates in
 tests/test_jacobians.py, for every reading.
@@ -99,7 +100,7 @@ class LegJacobians:
     def stance_rhs_torque_derivative(self, x: np.ndarray, key, dtau: np.ndarray):
         """(stance_rhs(x, key), d stance_rhs/dx, d stance_rhs/ds (12,)) for a scalar s the
         joint torques depend on as d tau/ds = ``dtau`` (6,, Pinocchio joint order): the
-        held law energy of hybrid/held_energy.py, whose column is
+        held law energy of leg/hybrid/held_energy.py, whose column is
         ``GroundController.energy_torque_column``."""
         f, J, ders = self._stance_rhs_jacobian(x, key)
         cs = self.system.contact_set_of(key)

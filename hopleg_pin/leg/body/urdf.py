@@ -17,7 +17,7 @@ paper coordinates.
 
 from __future__ import annotations
 
-from ..leg.params import Body
+from ..params import Body
 
 JOINT_NAMES = ("x_A", "z_A", "foot", "ankle", "knee", "hip")
 POINT_FRAMES = ("A", "B", "C", "D")
