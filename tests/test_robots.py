@@ -314,9 +314,9 @@ def test_set_takes_a_whole_number_for_a_count():
 
 # ------------------------------------------------------------------ layering
 
-LEG_MODULES = ("body.leg", "body.coords", "body.urdf", "hybrid.leg_system",
-               "hybrid.simulate", "hybrid.held_energy", "control", "studies", "cli", "viz",
-               "plots", "api")
+#: the leg (its parameters, body, control laws, hybrid system: all in hopleg_pin/leg), its
+#: studies and the front ends
+LEG_MODULES = ("leg", "studies", "cli", "viz", "plots", "api")
 
 
 def test_the_robot_layer_does_not_import_the_leg():
@@ -347,7 +347,7 @@ def test_the_robot_layer_does_not_import_the_leg():
                             cwd=ROOT, check=True).stdout.split()
     leg = [m for m in loaded if any(m.replace("hopleg_pin.", "") == x or
                                     m.replace("hopleg_pin.", "").startswith(x + ".")
-                                    for x in LEG_MODULES + ("body",))]
+                                    for x in LEG_MODULES)]
     assert leg == [], leg
 
 
