@@ -13,7 +13,7 @@ import pinocchio as pin
 import pytest
 
 from hopleg_pin.hybrid.engine import run_hybrid
-from hopleg_pin.params import replace_path
+from hopleg_pin.config import replace_path
 from hopleg_pin.robot.description import RobotError, load_robot
 from hopleg_pin.robot.simulate import simulate_steps, start_state
 from hopleg_pin.robot.start import start_gait
@@ -307,16 +307,16 @@ def test_the_mass_table_sets_the_mass_ratio_as_the_independent_model_has_it():
 def test_set_takes_a_whole_number_for_a_count():
     p = replace_path(load_robot(COMPASS), "model.start_steps", 5)
     assert p.model.start_steps == 5 and isinstance(p.model.start_steps, int)
-    from hopleg_pin.params import ParameterError
+    from hopleg_pin.config import ParameterError
     with pytest.raises(ParameterError, match="whole number"):
         replace_path(p, "model.start_steps", 2.5)
 
 
 # ------------------------------------------------------------------ layering
 
-LEG_MODULES = ("body.leg", "body.coords", "body.urdf", "hybrid.leg_system",
-               "hybrid.simulate", "hybrid.held_energy", "control", "studies", "cli", "viz",
-               "plots", "api")
+#: the leg (its parameters, body, control laws, hybrid system: all in hopleg_pin/leg), its
+#: studies and the front ends
+LEG_MODULES = ("leg", "studies", "cli", "viz", "plots", "api")
 
 
 def test_the_robot_layer_does_not_import_the_leg():
@@ -347,7 +347,7 @@ def test_the_robot_layer_does_not_import_the_leg():
                             cwd=ROOT, check=True).stdout.split()
     leg = [m for m in loaded if any(m.replace("hopleg_pin.", "") == x or
                                     m.replace("hopleg_pin.", "").startswith(x + ".")
-                                    for x in LEG_MODULES + ("body",))]
+                                    for x in LEG_MODULES)]
     assert leg == [], leg
 
 

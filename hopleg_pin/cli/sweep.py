@@ -38,7 +38,7 @@ def check_range(p, opt: str, path: str, lo: float, hi: float, step: float,
                 names=("--from", "--to", "--step")) -> float:
     """Check the range options before any work; the parameter's own value (inside the
     range or not: outside, the study walks its branch to the range first)."""
-    from ..params import ParameterError, get_path, replace_path
+    from ..config import ParameterError, get_path, replace_path
     try:
         v0 = get_path(p, path)
     except ParameterError as e:
@@ -110,7 +110,7 @@ def run(args) -> int:
 
 def _print_table(res, walk=None) -> None:
     from ..analysis import PointKind
-    from ..feasibility import FEASIBILITY_RULE
+    from ..leg.feasibility import FEASIBILITY_RULE
     from ..studies.sweep import ranges_where
     print(f"{res.path:>12s}  stable  radius     v(m/s)  tF/tper  Tc/T(%)  xA-xG(m)  "
           f"zB_min(m)  feasible  apex(m)   (* a point the walk made between grid values)")

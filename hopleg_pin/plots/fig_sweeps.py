@@ -29,7 +29,8 @@ LIMIT_LINESTYLE = {"located": ":", "bracketed": (0, (6, 3)), "interpolated": "-.
 
 def params_of(parameters: dict | None):
     """The Params a study echoed (``parameters`` of its JSON), else the paper's."""
-    from ..params import ParameterError, load_params, params_from_dict
+    from ..config import ParameterError
+    from ..leg.params import load_params, params_from_dict
     if not parameters:
         return load_params()
     d = {k: v for k, v in parameters.items() if k != "source"}
@@ -41,7 +42,7 @@ def params_of(parameters: dict | None):
 
 def standing_energy(params) -> float:
     """U_s: the potential energy standing still at the rest angles [J]."""
-    from ..body.leg import Leg
+    from ..leg.body.leg import Leg
     leg = Leg(params)
     return float(leg.potential_energy(leg.standing_configuration()))
 

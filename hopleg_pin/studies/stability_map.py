@@ -17,7 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-from ..params import Params, params_to_dict, replace_path
+from ..config import replace_path
+from ..leg.params import Params, params_to_dict
 from ..files import write_atomic
 from .continuation import get_path
 from .parallel import (Progress, SerialRunner, SweepSpec, _Poller, _Scratch, _sweep_in,
@@ -123,7 +124,7 @@ def _grid_points(params: Params, path: str, grid) -> int:
 def render(m: StabilityMap) -> str:
     """The map as text: one row per y value (top = largest), one column per x value.
     ``+`` stable forward (v > 0), ``-`` stable backward, ``o`` stable with |v| < 0.05 m/s,
-    ``#`` stable and feasible (min z_B > 0, :mod:`hopleg_pin.feasibility`), ``x``
+    ``#`` stable and feasible (min z_B > 0, :mod:`hopleg_pin.leg.feasibility`), ``x``
     unstable, blank: no orbit found."""
     ys = sorted({round(pt.value, 9) for c in m.columns for pt in c.sweep.grid_points},
                 reverse=True)

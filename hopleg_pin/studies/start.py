@@ -36,9 +36,9 @@ from enum import Enum
 from pathlib import Path
 from typing import Callable
 
-from ..params import Params
+from ..leg.params import Params
 from . import homotopy
-from .cache import exact_entry, shipped_cases
+from ..leg.cache import exact_entry, shipped_cases
 from .continuation import differing_numbers, line_walk, parameter_distance
 from .orbit import OrbitResult, find_orbit, unknowns_of
 
