@@ -1,0 +1,177 @@
+#!/usr/bin/env python
+"""Time one variational period (``prob.monodromy``) of three robot descriptions at their
+orbits, with the vector-field Jacobians analytic and by central differences, in one
+process, and show where the time goes (cProfile).
+
+    python scripts/bench_robot.py [--repeats 1] [--only leg,hopper,compass] [--no-profile]
+
+- leg: the paper's leg as a runner description (hopleg_pin/data/zelei2019_description.toml)
+  at case A's orbit (the leg's own orbit mapped to Pinocchio coordinates);
+- hopper: the vertical hopper (examples/hopper.toml) at its orbit (start_gait);
+- compass: the compass gait (hopleg_pin/data/compass_gait.toml) at its orbit (start_gait).
+
+The Jacobian path is ``hopleg_pin.robot.walker.JACOBIANS`` ("analytic" or "fd"), switched
+here per timing; the two are interleaved (fd, analytic, fd, ...) so that machine load hits
+both alike, and each entry is the median over ``repeats``. The profile is of one period per
+path; its categories are cumulative times (they overlap: the Jacobian calls the laws).
+cProfile does not see Pinocchio's (Boost.Python) calls: their time is the own time of the
+RigidModel methods that make them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import pstats
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+import hopleg_pin.robot.walker as walker_mod
+from hopleg_pin.robot.description import load_robot
+from hopleg_pin.robot.orbit import orbit_problem
+
+ROOT = Path(__file__).resolve().parents[1]
+LEG = ROOT / "hopleg_pin" / "data" / "zelei2019_description.toml"
+HOPPER = ROOT / "examples" / "hopper.toml"
+COMPASS = ROOT / "hopleg_pin" / "data" / "compass_gait.toml"
+PATHS = [p for p in ("fd", "analytic") if p == "fd" or hasattr(walker_mod, "JACOBIANS")]
+
+
+def set_path(path: str) -> None:
+    if hasattr(walker_mod, "JACOBIANS"):
+        walker_mod.JACOBIANS = path
+
+
+def leg_case():
+    import hopleg_pin as hl
+    from hopleg_pin.leg.body.coords import state_to_pin
+    leg = hl.orbit(case="A")
+    x = np.concatenate(state_to_pin(np.array(leg.touchdown_state)))
+    return orbit_problem(load_robot(LEG)), x
+
+
+def start_case(path: Path):
+    from hopleg_pin.robot.start import start_gait
+    p = load_robot(path)
+    g = start_gait(p, analyse=False)
+    if not g.converged:
+        raise SystemExit(f"{path}: no orbit ({g.message})")
+    return orbit_problem(p), np.asarray(g.orbit.touchdown_state, dtype=float)
+
+
+CASES = {"leg": leg_case, "hopper": lambda: start_case(HOPPER),
+         "compass": lambda: start_case(COMPASS)}
+
+
+def one_period(prob, u):
+    t = time.perf_counter()
+    M, _, run = prob.monodromy(u)
+    return time.perf_counter() - t, M, run
+
+
+#: (label, how a pstats entry (file, line, name) is recognised) of the profile categories
+def _categories():
+    def robot(*names):
+        return lambda k: k[2] in names and "/robot/" in k[0]
+    return [
+        ("jacobian (the mode's, per integrator stage)",
+         robot("jacobian", "rhs_and_jacobian", "rhs_jacobian")),
+        ("rhs (the mode's law, all callers)", robot("mode_rhs", "rhs")),
+        ("controller torques", lambda k: k[2] == "torques" and "/robot/" not in k[0]),
+        ("controller torques_jacobian", lambda k: k[2] == "torques_jacobian"
+         and "/robot/" not in k[0]),
+        ("central_differences", lambda k: k[2] == "central_differences"),
+        ("RigidModel accelerations (+ derivatives)", lambda k: "/robot/model.py" in k[0] and (
+            "acceleration" in k[2])),
+    ]
+
+
+def profile(prob, u, top: int):
+    pr = cProfile.Profile()
+    pr.enable()
+    prob.monodromy(u)
+    pr.disable()
+    st = pstats.Stats(pr)
+    total = sum(v[2] for v in st.stats.values())
+    lines = [f"    total (profiled) {total:8.3f} s"]
+    for label, match in _categories():
+        # the largest matching entry: the nested ones (a mode's rhs calling the system's)
+        # would count twice in a sum
+        agg = sum if label.startswith("RigidModel") else max   # those do not nest
+        ct = agg([v[3] for k, v in st.stats.items() if match(k)] or [0.0])
+        nc = agg([v[1] for k, v in st.stats.items() if match(k)] or [0])
+        if nc:
+            lines.append(f"    {label:58s} {ct:8.3f} s  {100 * ct / total:5.1f} %  "
+                         f"({nc} calls)")
+    # cProfile does not see Boost.Python calls: Pinocchio's time is the own time of the
+    # RigidModel methods that call it (with their numpy glue)
+    pin_tt = sum(v[2] for k, v in st.stats.items() if "/robot/model.py" in k[0])
+    lines.append(f"    {'RigidModel own time (Pinocchio calls + glue)':58s} {pin_tt:8.3f} s  "
+                 f"{100 * pin_tt / total:5.1f} %")
+    lines.append(f"    top {top} by own time:")
+    rows = sorted(st.stats.items(), key=lambda kv: -kv[1][2])[:top]
+    for (f, ln, name), (cc, nc, tt, ct, _) in rows:
+        where = name if f == "~" else f"{Path(f).name}:{ln}({name})"
+        lines.append(f"      {tt:7.3f} s own {ct:7.3f} s cum {nc:8d}  {where}")
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=1)
+    ap.add_argument("--only", default="leg,hopper,compass")
+    ap.add_argument("--no-profile", action="store_true")
+    ap.add_argument("--top", type=int, default=12)
+    a = ap.parse_args(argv)
+    names = [n for n in a.only.split(",") if n]
+    results = {}
+    for name in names:
+        set_path(PATHS[-1])
+        prob, x = CASES[name]()
+        u = prob.unknowns_of(x)
+        prob.monodromy(u)                      # warm-up (mode caches, imports)
+        times = {p: [] for p in PATHS}
+        Ms = {}
+        for _ in range(a.repeats):
+            for p in PATHS:
+                set_path(p)
+                dt, M, run = one_period(prob, u)
+                times[p].append(dt)
+                Ms[p] = M
+        med = {p: statistics.median(v) for p, v in times.items()}
+        results[name] = med
+        n = prob.system.state_dim
+        print(f"== {name}: {n} states, {len(run.arcs)} arcs, "
+              f"{sum(len(arc.t) for arc in run.arcs)} accepted steps")
+        for p in PATHS:
+            print(f"  one period ({p:8s}) {med[p]:8.3f} s  (median of {a.repeats})")
+        if len(PATHS) == 2:
+            d = np.abs(Ms["analytic"] - Ms["fd"]).max() / max(1.0, np.abs(Ms["fd"]).max())
+            print(f"  ratio fd / analytic  {med['fd'] / med['analytic']:6.1f} x   "
+                  f"max |M_analytic - M_fd| / max|M| = {d:.1e}")
+        if not a.no_profile:
+            for p in PATHS:
+                set_path(p)
+                print(f"  profile ({p}):")
+                print(profile(prob, u, a.top))
+    set_path(PATHS[-1])
+    print("== summary (one period, s)")
+    print("  " + "  ".join(f"{p:>9s}" for p in ["robot"] + PATHS)
+          + ("      ratio" if len(PATHS) == 2 else ""))
+    for name, med in results.items():
+        row = f"  {name:>9s}" + "".join(f"  {med[p]:9.3f}" for p in PATHS)
+        if len(PATHS) == 2:
+            row += f"  {med['fd'] / med['analytic']:7.1f} x"
+        print(row)
+    if "leg" in results and len(results) > 1:
+        for name, med in results.items():
+            if name != "leg":
+                print(f"  leg / {name} ({PATHS[-1]}): "
+                      f"{results['leg'][PATHS[-1]] / med[PATHS[-1]]:.1f} x")
+
+
+if __name__ == "__main__":
+    main()
