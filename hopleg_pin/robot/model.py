@@ -22,6 +22,11 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _ROWS = [0, 2]     # world x and z
 
 
+def _cross(a, B) -> np.ndarray:
+    """a x B for a (3,) and B (3,) or (3, k) (its columns); np.cross costs ~30 us a call."""
+    return pin.skew(a).dot(B)
+
+
 def _is_prismatic(shortname: str) -> bool:
     # JointModelPX/PY/PZ and JointModelPrismaticUnaligned (not Planar, which nq != nv excludes)
     return shortname.startswith("JointModelP") and "Planar" not in shortname
@@ -115,6 +120,7 @@ class RigidModel:
                              f"and revolute joints, one coordinate each")
         self.data = m.createData()
         self.nq = m.nq
+        self._lower = np.tril_indices(m.nq, -1)
         self.joint_names = [m.names[j] for j in range(1, m.njoints)]
         self.index = {name: m.idx_qs[m.getJointId(name)] for name in self.joint_names}
         d = params.model
@@ -210,8 +216,9 @@ class RigidModel:
         return pin.centerOfMass(self.model, self.data, q)[_ROWS].copy()
 
     def mass_matrix(self, q) -> np.ndarray:
-        H = pin.crba(self.model, self.data, q)
-        return np.triu(H) + np.triu(H, 1).T
+        H = pin.crba(self.model, self.data, q).copy()   # its upper triangle
+        H[self._lower] = H.T[self._lower]
+        return H
 
     def energy(self, x) -> tuple[float, float]:
         """(kinetic T, potential U) [J]; U = m g z_G with zero at z = 0."""
@@ -232,25 +239,86 @@ class RigidModel:
 
     # ------------------------------------------------------------------ dynamics
     def free_acceleration(self, q, v, tau) -> np.ndarray:
-        """q'' with no contact (flight): H q'' = tau - b."""
-        b = pin.nonLinearEffects(self.model, self.data, q, v)
-        return np.linalg.solve(self.mass_matrix(q), tau - b)
+        """q'' with no contact (flight): H q'' = tau - b, by Pinocchio's ABA."""
+        return pin.aba(self.model, self.data, q, v, tau).copy()
 
-    def pinned_acceleration(self, q, v, tau, frame: int | None = None
-                            ) -> tuple[np.ndarray, np.ndarray]:
-        """(q'', contact force (f_x, f_z) [N]) with the contact ``frame`` (default: the
-        stance contact) pinned: the KKT system [H J^T; J 0] [q''; -f] = [tau - b; -J'v]."""
+    def free_acceleration_derivatives(self, q, v, tau):
+        """(q'', dq''/dq, dq''/dv, dq''/dtau = H^-1) of :meth:`free_acceleration` (q'' from
+        the same ABA call; the derivatives from ``computeABADerivatives``)."""
+        m, d = self.model, self.data
+        a = pin.aba(m, d, q, v, tau).copy()
+        da_dq, da_dv, Minv = pin.computeABADerivatives(m, d, q, v, tau)
+        Minv = np.triu(Minv) + np.triu(Minv, 1).T   # only the upper triangle is certain
+        return a, da_dq.copy(), da_dv.copy(), Minv
+
+    def _kkt(self, q, v, tau, frame: int):
+        """The KKT system of the pinned ``frame`` and its solution: (a, f, K, J6), J6 the
+        frame's 6-row LOCAL_WORLD_ALIGNED Jacobian."""
         m, d, n = self.model, self.data, self.nq
-        frame = self.stance if frame is None else frame
         H = self.mass_matrix(q)
         b = pin.nonLinearEffects(m, d, q, v)
-        J = pin.computeFrameJacobian(m, d, q, frame, _LWA)[_ROWS, :]
+        J6 = pin.computeFrameJacobian(m, d, q, frame, _LWA)
+        J = J6[_ROWS, :]
         pin.forwardKinematics(m, d, q, v, np.zeros(n))
         Jdv = pin.getFrameClassicalAcceleration(m, d, frame, _LWA).linear[_ROWS]
         K = np.zeros((n + 2, n + 2))
         K[:n, :n], K[:n, n:], K[n:, :n] = H, J.T, J
         sol = np.linalg.solve(K, np.concatenate([tau - b, -Jdv]))
-        return sol[:n], -sol[n:]
+        return sol[:n], -sol[n:], K, J6
+
+    def pinned_acceleration(self, q, v, tau, frame: int | None = None
+                            ) -> tuple[np.ndarray, np.ndarray]:
+        """(q'', contact force (f_x, f_z) [N]) with the contact ``frame`` (default: the
+        stance contact) pinned: the KKT system [H J^T; J 0] [q''; -f] = [tau - b; -J'v]."""
+        a, f, _, _ = self._kkt(q, v, tau, self.stance if frame is None else frame)
+        return a, f
+
+    def pinned_acceleration_derivatives(self, q, v, tau, frame: int | None = None):
+        """(q'', f, dq''/dq, dq''/dv, dq''/dtau, df/dq, df/dv, df/dtau) of
+        :meth:`pinned_acceleration` (q'' and f from the same KKT solve).
+
+        The KKT equations ID(q, v, q'') - J^T f = tau (f world-fixed at the contact) and
+        c(q, v, q'') = 0 (the contact's classical acceleration, x and z rows) differentiated:
+        [H J^T; J 0] [dq''; -df] = [dtau - dID_f; -dc], with dID_f from
+        ``computeRNEADerivatives`` with f as the parent joint's external force (Pinocchio
+        holds it fixed in the joint's frame; a world-fixed force adds J_p^T (w_k x f) to
+        column k) and dc from the LOCAL frame-acceleration derivatives rotated to the world
+        (pin 4.1's LOCAL_WORLD_ALIGNED ones are not the derivatives of the LWA acceleration
+        it computes)."""
+        m, d, n = self.model, self.data, self.nq
+        frame = self.stance if frame is None else frame
+        a, f, K, J6 = self._kkt(q, v, tau, frame)
+        f3 = np.array([f[0], 0.0, f[1]])
+        Jl, Jw = J6[:3], J6[3:]
+        # the contact force as an external force on the parent joint, in its frame
+        jid = m.frames[frame].parentJoint
+        pin.updateFramePlacement(m, d, frame)    # oMi from _kkt's forwardKinematics
+        oMf = d.oMf[frame]
+        fext = [pin.Force.Zero()] * m.njoints
+        fext[jid] = d.oMi[jid].actInv(pin.Force(f3, _cross(oMf.translation, f3)))
+        dID_dq, dID_dv, _ = pin.computeRNEADerivatives(m, d, q, v, a, fext)
+        dID_dq = dID_dq - Jl.T.dot(_cross(f3, Jw))      # + J_p^T (w_k x f)
+        dID_dv = dID_dv.copy()
+        # the contact's classical acceleration c = R (a_L + w_L x v_L) and its derivatives
+        pin.computeForwardKinematicsDerivatives(m, d, q, v, a)
+        v_dq, a_dq, a_dv, a_da = pin.getFrameAccelerationDerivatives(m, d, frame, pin.LOCAL)
+        vel = pin.getFrameVelocity(m, d, frame, pin.LOCAL)
+        w, vl = vel.angular, vel.linear
+        R = oMf.rotation
+        # d(w x v_L) = dw x v_L + w x dv_L = w x dv_L - v_L x dw; dc/dq_k has also the
+        # rotation's term w_k x c, which is zero: c = 0 at the KKT solution
+        dcL_dq = a_dq[:3] + _cross(w, v_dq[:3]) - _cross(vl, v_dq[3:])
+        dcL_dv = a_dv[:3] + _cross(w, a_da[:3]) - _cross(vl, a_da[3:])
+        dc_dq = R.dot(dcL_dq)[_ROWS]
+        dc_dv = R.dot(dcL_dv)[_ROWS]
+        rhs = np.zeros((n + 2, 3 * n))
+        rhs[:n, :n], rhs[:n, n:2 * n] = -dID_dq, -dID_dv
+        rhs[:n, 2 * n:] = np.eye(n)
+        rhs[n:, :n], rhs[n:, n:2 * n] = -dc_dq, -dc_dv
+        sol = np.linalg.solve(K, rhs)
+        da, df = sol[:n], -sol[n:]
+        return (a, f, da[:, :n], da[:, n:2 * n], da[:, 2 * n:], df[:, :n], df[:, n:2 * n],
+                df[:, 2 * n:])
 
     def plastic_impact(self, q, v, frame: int) -> tuple[np.ndarray, np.ndarray]:
         """(v+, impulse [N s]) of a plastic impact of ``frame`` with every other contact
