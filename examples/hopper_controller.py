@@ -1,6 +1,6 @@
 """The vertical hopper's leg force (examples/hopper.toml): a runner controller as hopleg's
 robot layer takes it (``Class(model, options)``, ``torques(q, v, mode)``, ``enter``,
-``switches``).
+``switches``, and the optional ``torques_jacobian(q, v, mode)``: the law is linear).
 
 Stance: a spring of stiffness ``k`` (N/m) and damping ``c`` (N s/m) whose rest length is
 ``L0`` (m) while the leg compresses and ``L0 + thrust`` (m) once it extends again (Raibert's
@@ -33,6 +33,15 @@ class Hopper:
         tau = np.zeros(self.nq)
         tau[self.leg] = self.force(q[self.leg], v[self.leg], mode)
         return tau
+
+    def torques_jacobian(self, q, v, mode):
+        """d torques / d (q, v) (nq x 2nq): -k and -c on the leg's row (without it the robot
+        layer takes central differences of :meth:`torques`)."""
+        J = np.zeros((self.nq, 2 * self.nq))
+        k, c = (self.k_flight, self.c_flight) if mode.phase == "flight" else (self.k, self.c)
+        J[self.leg, self.leg] = -k
+        J[self.leg, self.nq + self.leg] = -c
+        return J
 
     def enter(self, q, v, phase, contact):
         # a stance starts compressing (the foot has just stopped, the body still falls)

@@ -18,8 +18,9 @@ takes (``hopleg_pin/data/zelei2019_description.toml``).
 
 The generic runner integrates the same laws as the leg's own system
 (:class:`~.hybrid.leg_system.LegHybridSystem`, whose law objects this plug-in calls), in
-Pinocchio's coordinates with central-difference Jacobians; the leg's own system stays the
-leg's fast path, with its analytic Jacobians, its cache and its studies. The mode state is the
+Pinocchio's coordinates, with the generic layer's analytic Jacobians (this plug-in's
+:meth:`PaperLaws.torques_jacobian` is the laws' part, from the leg's law Jacobians); the
+leg's own system stays the leg's fast path, with its cache and its studies. The mode state is the
 sign pair (s12, s23) of the ground law (7)-(8), switched where th12' or th23' crosses zero.
 
 What this instance does not carry, and refuses: a stuck joint (the sign 0 of Filippov
@@ -38,10 +39,11 @@ import numpy as np
 
 from ..config import replace_path
 from ..robot.description import RobotError
-from .body.coords import from_pin
+from .body.coords import K_PIN, from_pin
 from .body.leg import Leg
 from .body.urdf import urdf_from_body
 from .control import stance_key
+from .control.modes import FLIGHT
 from .hybrid.leg_system import LegHybridSystem
 from .params import Params, load_params
 
@@ -49,6 +51,8 @@ __all__ = ["PaperLaws", "leg_params", "urdf"]
 
 #: the options of the [controller] table that are not the leg's control gains
 _OWN = ("config", "case")
+#: d x_paper / d x_pin: x_paper = K^-1 (x_pin - C), K = blockdiag(T, T)
+_K_INV = np.ascontiguousarray(np.linalg.inv(K_PIN))
 
 
 def leg_params(options, source: str) -> Params:
@@ -120,6 +124,18 @@ class PaperLaws:
             return self.system.flight_tau(x)
         s12, s23 = mode.state
         return self.system.stance_tau(x, s12, s23)
+
+    def torques_jacobian(self, q, v, mode) -> np.ndarray:
+        """d torques / d (q, v) (6 x 12, Pinocchio's coordinates): the laws' Jacobians
+        (``values_jacobian`` of the flight or the ground controller, in paper coordinates)
+        plus the springs', mapped by d x_paper / d x_pin = K^-1."""
+        s = self.system
+        x = self._x(q, v)
+        if mode.phase == "flight":
+            _, J = s.flight_controller.values_jacobian(x, FLIGHT)
+        else:
+            _, J = s.ground_controller.values_jacobian(x, s._key(*mode.state, s.primary))
+        return (J + s.springs.torques_jacobian()).dot(_K_INV)
 
     def enter(self, q, v, phase, contact):
         """A stance starts with the signs of th12' and th23' (the leg's rule after an

@@ -34,7 +34,8 @@ import numpy as np
 
 from ..hybrid.engine import Guard, RunStatus, Transition, central_differences
 from .description import RobotError, RobotParams
-from .walker import _FD, WalkerSystem
+from . import walker as _walker
+from .walker import _checked_jacobian, _fd, _field_jacobian, WalkerSystem
 
 __all__ = ["RunnerSystem", "RunnerMode", "FLIGHT", "STANCE_PHASE"]
 
@@ -49,15 +50,21 @@ class RunnerMode(NamedTuple):
 
 
 class _Mode:
-    def __init__(self, key, rhs, transitions, max_duration, timeout_status):
+    def __init__(self, key, system, transitions, max_duration, timeout_status):
         self.key = key
-        self.rhs = rhs
+        self.system = system
         self.transitions = transitions
         self.max_duration = max_duration
         self.timeout_status = timeout_status
 
+    def rhs(self, x):
+        return self.system.mode_rhs(x, self.key)
+
+    def rhs_and_jacobian(self, x):
+        return self.system.mode_rhs_and_jacobian(x, self.key)
+
     def jacobian(self, x):
-        return central_differences(self.rhs, x, _FD * np.maximum(np.abs(x), 1.0))
+        return self.rhs_and_jacobian(x)[1]
 
 
 class RunnerSystem(WalkerSystem):
@@ -103,7 +110,8 @@ class RunnerSystem(WalkerSystem):
         elif key.phase == STANCE_PHASE:
             if key.contact not in self._frame:
                 raise KeyError(f"unknown contact {key.contact!r} of mode {key}")
-            trs.append(Transition(Guard("liftoff", lambda x: self.normal_force(x, key), -1),
+            trs.append(Transition(Guard("liftoff", lambda x: self.normal_force(x, key), -1,
+                                        grad=lambda x: self.normal_force_gradient(x, key)),
                                   target=self.flight_key))
             for c in self.contacts:
                 if c != key.contact:
@@ -117,8 +125,7 @@ class RunnerSystem(WalkerSystem):
                 target=lambda x, ns=new_state: key._replace(
                     state=ns(x[:self.nq], x[self.nq:]) if callable(ns) else ns)))
         trs.append(Transition(Guard("fall", self.com_height, -1), status=RunStatus.FELL))
-        return _Mode(key, lambda x: self.mode_rhs(x, key), tuple(trs), p.limits.max_step_time,
-                     timeout)
+        return _Mode(key, self, tuple(trs), p.limits.max_step_time, timeout)
 
     def _touchdown(self, contact: str, stance: str | None) -> Transition:
         """The touchdown of ``contact`` (from flight, or from stance on ``stance``, which it
@@ -141,8 +148,7 @@ class RunnerSystem(WalkerSystem):
             return self.touchdown_reset(x, contact)
         return Transition(Guard(name, lambda x: b.height(x[:self.nq], frame), -1, when=when),
                           target=lambda x: self.stance_key(reset(x), after), reset=reset,
-                          reset_jacobian=lambda x: central_differences(
-                              reset, x, _FD * np.maximum(np.abs(x), 1.0)))
+                          reset_jacobian=lambda x: _fd(reset, x))
 
     # ------------------------------------------------------------------ the laws
     def torques(self, x, mode: RunnerMode | None = None) -> np.ndarray:
@@ -155,6 +161,36 @@ class RunnerSystem(WalkerSystem):
             raise RobotError(f"{self.params.source}: model.controller: torques returned shape "
                              f"{tau.shape}; allowed: ({self.nq},)")
         return tau
+
+    def torques_jacobian(self, x, mode: RunnerMode) -> np.ndarray:
+        """d torques / dx (nq x 2nq) in ``mode``: the controller's ``torques_jacobian(q, v,
+        mode)``, else central differences of its torques (zero without a controller)."""
+        n = self.nq
+        if self.controller is None:
+            return np.zeros((n, 2 * n))
+        tj = getattr(self.controller, "torques_jacobian", None)
+        if tj is None:
+            return _fd(lambda y: self.torques(y, mode), x)
+        return _checked_jacobian(tj(x[:n], x[n:], mode), n, self.params.source)
+
+    def mode_rhs_and_jacobian(self, x, key: RunnerMode) -> tuple[np.ndarray, np.ndarray]:
+        """(mode_rhs(x, key), its Jacobian) by :data:`.walker.JACOBIANS`."""
+        if _walker.JACOBIANS == "fd":
+            return self.mode_rhs(x, key), self.mode_jacobian_fd(x, key)
+        n = self.nq
+        q, v = x[:n], x[n:]
+        tau = self.torques(x, key)
+        if key.phase == FLIGHT:
+            a, da_dq, da_dv, da_dtau = self.body.free_acceleration_derivatives(q, v, tau)
+        else:
+            a, _, da_dq, da_dv, da_dtau, *_ = self.body.pinned_acceleration_derivatives(
+                q, v, tau, self._frame[key.contact])
+        return np.concatenate([v, a]), _field_jacobian(n, da_dq, da_dv, da_dtau,
+                                                       self.torques_jacobian(x, key))
+
+    def mode_jacobian_fd(self, x, key: RunnerMode) -> np.ndarray:
+        """Central differences of the whole right-hand side of mode ``key``."""
+        return _fd(lambda y: self.mode_rhs(y, key), x)
 
     def mode_rhs(self, x, key: RunnerMode) -> np.ndarray:
         q, v = x[:self.nq], x[self.nq:]
@@ -183,6 +219,18 @@ class RunnerSystem(WalkerSystem):
         """The ground's force on the stance contact of ``key`` along the normal [N] (> 0:
         pushing; the lift-off guard)."""
         return float(self.body.ground.normal @ self.contact_force(x, key))
+
+    def normal_force_gradient(self, x, key: RunnerMode) -> np.ndarray:
+        """d normal_force / dx (2nq,) (the lift-off guard's gradient): analytic, or by
+        :data:`.walker.JACOBIANS` = "fd" the engine's central differences of the guard."""
+        if _walker.JACOBIANS == "fd":
+            return central_differences(lambda y: self.normal_force(y, key), x)[0]
+        n = self.nq
+        q, v = x[:n], x[n:]
+        *_, df_dq, df_dv, df_dtau = self.body.pinned_acceleration_derivatives(
+            q, v, self.torques(x, key), self._frame[key.contact])
+        nrm = self.body.ground.normal
+        return nrm @ np.hstack([df_dq, df_dv]) + (nrm @ df_dtau) @ self.torques_jacobian(x, key)
 
     def touchdown_reset(self, x, contact: str) -> np.ndarray:
         """The plastic impact of ``contact`` (every other contact released), with the

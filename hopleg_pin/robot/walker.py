@@ -9,9 +9,14 @@ stance contact released, followed by the relabelling that makes the strike conta
 stance contact again. The reset changes q as well as v, so the saltation matrix's g_x is
 not the identity.
 
-The vector field's and the reset's Jacobians are central differences of the one law each
-(the KKT solve and the impact): the tests hold them against finite differences of whole
-steps, and the multipliers against closed forms and an independent computation.
+The vector field's Jacobian is analytic (:data:`JACOBIANS` = "analytic"): Pinocchio's
+derivatives of the KKT solve (:meth:`.model.RigidModel.pinned_acceleration_derivatives`)
+chained with the controller's ``torques_jacobian(q, v)`` (nq x 2nq) if it has one, else with
+central differences of its torques alone. ``JACOBIANS = "fd"`` takes central differences of
+the whole right-hand side instead (the path the tests hold the analytic one against). The
+reset's Jacobian is a central difference of the one law (the impact). The tests hold these
+against finite differences of whole steps, and the multipliers against closed forms and an
+independent computation.
 """
 
 from __future__ import annotations
@@ -31,6 +36,14 @@ STANCE = "stance"
 #: central-difference step of the laws' Jacobians (relative): about eps^(1/3), where the
 #: truncation (h^2 f''') and the round-off (eps / h) of a smooth law balance at ~1e-11
 _FD = 6e-6
+#: "analytic": the vector fields' Jacobians from Pinocchio's derivatives and the
+#: controller's torques_jacobian; "fd": central differences of the whole right-hand side
+#: (read at each call, so a script can time both in one process)
+JACOBIANS = "analytic"
+
+
+def _fd(fn, x):
+    return central_differences(fn, x, _FD * np.maximum(np.abs(x), 1.0))
 
 
 @dataclass
@@ -46,6 +59,9 @@ class StanceMode:
 
     def jacobian(self, x):
         return self.system.rhs_jacobian(x)
+
+    def rhs_and_jacobian(self, x):
+        return self.system.rhs_and_jacobian(x)
 
 
 class WalkerSystem:
@@ -93,8 +109,36 @@ class WalkerSystem:
         a, _ = self.body.pinned_acceleration(q, v, self.torques(x))
         return np.concatenate([v, a])
 
+    def torques_jacobian(self, x) -> np.ndarray:
+        """d torques / dx (nq x 2nq): the controller's ``torques_jacobian(q, v)``, else
+        central differences of its torques (zero without a controller)."""
+        n = self.nq
+        if self.controller is None:
+            return np.zeros((n, 2 * n))
+        tj = getattr(self.controller, "torques_jacobian", None)
+        if tj is None:
+            return _fd(self.torques, x)
+        return _checked_jacobian(tj(x[:n], x[n:]), n, self.params.source)
+
+    def rhs_and_jacobian(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """(rhs(x), its Jacobian) by :data:`JACOBIANS`."""
+        if JACOBIANS == "fd":
+            return self.rhs(x), self.rhs_jacobian_fd(x)
+        n = self.nq
+        q, v = x[:n], x[n:]
+        a, _, da_dq, da_dv, da_dtau, *_ = self.body.pinned_acceleration_derivatives(
+            q, v, self.torques(x))
+        return np.concatenate([v, a]), _field_jacobian(n, da_dq, da_dv, da_dtau,
+                                                       self.torques_jacobian(x))
+
     def rhs_jacobian(self, x) -> np.ndarray:
-        return central_differences(self.rhs, x, _FD * np.maximum(np.abs(x), 1.0))
+        if JACOBIANS == "fd":
+            return self.rhs_jacobian_fd(x)
+        return self.rhs_and_jacobian(x)[1]
+
+    def rhs_jacobian_fd(self, x) -> np.ndarray:
+        """Central differences of the whole right-hand side."""
+        return _fd(self.rhs, x)
 
     def contact_force(self, x, key=None) -> np.ndarray:
         """(f_x, f_z) of the ground on the stance contact [N] (one mode: ``key`` unused)."""
@@ -119,7 +163,7 @@ class WalkerSystem:
         return self.body.relabel(self.impact(x))
 
     def reset_jacobian(self, x) -> np.ndarray:
-        return central_differences(self.reset, x, _FD * np.maximum(np.abs(x), 1.0))
+        return _fd(self.reset, x)
 
     def energy(self, x) -> float:
         T, U = self.body.energy(x)
@@ -127,6 +171,24 @@ class WalkerSystem:
 
     def section_normal(self, x) -> np.ndarray:
         return central_differences(self.strike_height, x)[0]
+
+
+def _checked_jacobian(J, n: int, source) -> np.ndarray:
+    J = np.asarray(J, dtype=float)
+    if J.shape != (n, 2 * n):
+        raise RobotError(f"{source}: model.controller: torques_jacobian returned shape "
+                         f"{J.shape}; allowed: ({n}, {2 * n})")
+    return J
+
+
+def _field_jacobian(n: int, da_dq, da_dv, da_dtau, dtau_dx) -> np.ndarray:
+    """d [v, a] / dx (2n x 2n) of a(q, v, tau(x))."""
+    A = np.zeros((2 * n, 2 * n))
+    A[:n, n:] = np.eye(n)
+    A[n:] = da_dtau @ dtau_dx
+    A[n:, :n] += da_dq
+    A[n:, n:] += da_dv
+    return A
 
 
 def default_scale(body: RigidModel) -> np.ndarray:
