@@ -248,7 +248,8 @@ class RigidModel:
         m, d = self.model, self.data
         a = pin.aba(m, d, q, v, tau).copy()
         da_dq, da_dv, Minv = pin.computeABADerivatives(m, d, q, v, tau)
-        Minv = np.triu(Minv) + np.triu(Minv, 1).T   # only the upper triangle is certain
+        Minv = Minv.copy()                   # only its upper triangle is certain (data.Minv)
+        Minv[self._lower] = Minv.T[self._lower]
         return a, da_dq.copy(), da_dv.copy(), Minv
 
     def _kkt(self, q, v, tau, frame: int):
