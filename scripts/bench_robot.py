@@ -4,6 +4,9 @@ orbits, with the vector-field Jacobians analytic and by central differences, in 
 process, and show where the time goes (cProfile).
 
     python scripts/bench_robot.py [--repeats 1] [--only leg,hopper,compass] [--no-profile]
+                                  [--old TREE]
+
+    git archive <commit> hopleg_pin | tar -x -C /tmp/old   # --old /tmp/old: that version too
 
 - leg: the paper's leg as a runner description (hopleg_pin/data/zelei2019_description.toml)
   at case A's orbit (the leg's own orbit mapped to Pinocchio coordinates);
@@ -11,8 +14,11 @@ process, and show where the time goes (cProfile).
 - compass: the compass gait (hopleg_pin/data/compass_gait.toml) at its orbit (start_gait).
 
 The Jacobian path is ``hopleg_pin.robot.walker.JACOBIANS`` ("analytic" or "fd"), switched
-here per timing; the two are interleaved (fd, analytic, fd, ...) so that machine load hits
-both alike, and each entry is the median over ``repeats``. The profile is of one period per
+here per timing; with ``--old TREE`` the hopleg_pin of TREE (loaded as ``hopleg_old``, as
+scripts/bench_ab.py does) is timed too ("before"). The paths are interleaved (fd, analytic,
+before, fd, ...) so that machine load hits them alike; each entry is the median over
+``repeats`` of the process (CPU) time of one period, which a shared machine disturbs less
+than wall time. The profile is of one period per
 path; its categories are cumulative times (they overlap: the Jacobian calls the laws).
 cProfile does not see Pinocchio's (Boost.Python) calls: their time is the own time of the
 RigidModel methods that make them.
@@ -23,7 +29,10 @@ from __future__ import annotations
 import argparse
 import cProfile
 import pstats
+import shutil
 import statistics
+import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -38,6 +47,22 @@ LEG = ROOT / "hopleg_pin" / "data" / "zelei2019_description.toml"
 HOPPER = ROOT / "examples" / "hopper.toml"
 COMPASS = ROOT / "hopleg_pin" / "data" / "compass_gait.toml"
 PATHS = [p for p in ("fd", "analytic") if p == "fd" or hasattr(walker_mod, "JACOBIANS")]
+OLD = None                                   # the --old version's package
+
+
+def _load_old(tree: Path):
+    tmp = Path(tempfile.mkdtemp(prefix="hopleg_robot_ab_"))
+    shutil.copytree(Path(tree) / "hopleg_pin", tmp / "hopleg_old")   # imports are relative
+    sys.path.insert(0, str(tmp))
+    import hopleg_old
+    return hopleg_old
+
+
+def _old_problem(path: Path):
+    from importlib import import_module
+    desc = import_module("hopleg_old.robot.description")
+    orb = import_module("hopleg_old.robot.orbit")
+    return orb.orbit_problem(desc.load_robot(path))
 
 
 def set_path(path: str) -> None:
@@ -50,7 +75,7 @@ def leg_case():
     from hopleg_pin.leg.body.coords import state_to_pin
     leg = hl.orbit(case="A")
     x = np.concatenate(state_to_pin(np.array(leg.touchdown_state)))
-    return orbit_problem(load_robot(LEG)), x
+    return LEG, orbit_problem(load_robot(LEG)), x
 
 
 def start_case(path: Path):
@@ -59,7 +84,7 @@ def start_case(path: Path):
     g = start_gait(p, analyse=False)
     if not g.converged:
         raise SystemExit(f"{path}: no orbit ({g.message})")
-    return orbit_problem(p), np.asarray(g.orbit.touchdown_state, dtype=float)
+    return path, orbit_problem(p), np.asarray(g.orbit.touchdown_state, dtype=float)
 
 
 CASES = {"leg": leg_case, "hopper": lambda: start_case(HOPPER),
@@ -67,9 +92,9 @@ CASES = {"leg": leg_case, "hopper": lambda: start_case(HOPPER),
 
 
 def one_period(prob, u):
-    t = time.perf_counter()
+    t = time.process_time()
     M, _, run = prob.monodromy(u)
-    return time.perf_counter() - t, M, run
+    return time.process_time() - t, M, run
 
 
 #: (label, how a pstats entry (file, line, name) is recognised) of the profile categories
@@ -125,20 +150,33 @@ def main(argv=None):
     ap.add_argument("--only", default="leg,hopper,compass")
     ap.add_argument("--no-profile", action="store_true")
     ap.add_argument("--top", type=int, default=12)
+    ap.add_argument("--old", type=Path, default=None,
+                    help="a tree with an older hopleg_pin, timed as 'before'")
     a = ap.parse_args(argv)
+    paths = list(PATHS)
+    if a.old is not None:
+        global OLD
+        OLD = _load_old(a.old)
+        paths.append("before")
     names = [n for n in a.only.split(",") if n]
     results = {}
     for name in names:
         set_path(PATHS[-1])
-        prob, x = CASES[name]()
+        desc, prob, x = CASES[name]()
         u = prob.unknowns_of(x)
-        prob.monodromy(u)                      # warm-up (mode caches, imports)
-        times = {p: [] for p in PATHS}
+        probs = {p: prob for p in PATHS}
+        if OLD is not None:
+            probs["before"] = _old_problem(desc)
+            probs["before"].unknowns_of(x)
+        for p in paths:                        # warm-up (mode caches, imports)
+            set_path(p)
+            probs[p].monodromy(u)
+        times = {p: [] for p in paths}
         Ms = {}
         for _ in range(a.repeats):
-            for p in PATHS:
+            for p in paths:
                 set_path(p)
-                dt, M, run = one_period(prob, u)
+                dt, M, run = one_period(probs[p], u)
                 times[p].append(dt)
                 Ms[p] = M
         med = {p: statistics.median(v) for p, v in times.items()}
@@ -146,25 +184,31 @@ def main(argv=None):
         n = prob.system.state_dim
         print(f"== {name}: {n} states, {len(run.arcs)} arcs, "
               f"{sum(len(arc.t) for arc in run.arcs)} accepted steps")
-        for p in PATHS:
-            print(f"  one period ({p:8s}) {med[p]:8.3f} s  (median of {a.repeats})")
+        for p in paths:
+            print(f"  one period ({p:8s}) {med[p]:8.3f} s CPU  (median of {a.repeats})")
         if len(PATHS) == 2:
             d = np.abs(Ms["analytic"] - Ms["fd"]).max() / max(1.0, np.abs(Ms["fd"]).max())
             print(f"  ratio fd / analytic  {med['fd'] / med['analytic']:6.1f} x   "
                   f"max |M_analytic - M_fd| / max|M| = {d:.1e}")
+        if "before" in paths:
+            ref = "analytic" if "analytic" in paths else "fd"
+            d = np.abs(Ms[ref] - Ms["before"]).max() / max(1.0, np.abs(Ms["before"]).max())
+            print(f"  ratio before / {ref}  {med['before'] / med[ref]:6.1f} x   "
+                  f"max |M_{ref} - M_before| / max|M| = {d:.1e}")
         if not a.no_profile:
-            for p in PATHS:
+            for p in paths:
                 set_path(p)
                 print(f"  profile ({p}):")
-                print(profile(prob, u, a.top))
+                print(profile(probs[p], u, a.top))
     set_path(PATHS[-1])
-    print("== summary (one period, s)")
-    print("  " + "  ".join(f"{p:>9s}" for p in ["robot"] + PATHS)
-          + ("      ratio" if len(PATHS) == 2 else ""))
+    print("== summary (one period, s of CPU)")
+    ratios = [("fd", "analytic")] * (len(PATHS) == 2) + [("before", PATHS[-1])] * (
+        "before" in paths)
+    print("  " + "  ".join(f"{p:>9s}" for p in ["robot"] + paths)
+          + "".join(f"  {b + '/' + c:>16s}" for b, c in ratios))
     for name, med in results.items():
-        row = f"  {name:>9s}" + "".join(f"  {med[p]:9.3f}" for p in PATHS)
-        if len(PATHS) == 2:
-            row += f"  {med['fd'] / med['analytic']:7.1f} x"
+        row = f"  {name:>9s}" + "".join(f"  {med[p]:9.3f}" for p in paths)
+        row += "".join(f"  {med[b] / med[c]:14.1f} x" for b, c in ratios)
         print(row)
     if "leg" in results and len(results) > 1:
         for name, med in results.items():
