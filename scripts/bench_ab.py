@@ -35,9 +35,19 @@ def _load_old(tree: Path):
     return hopleg_old
 
 
-def _cases(H):
+def _module(H, *names):
+    """The first of ``names`` that the version H has (the leg moved under leg/)."""
     from importlib import import_module
-    LHS = import_module(H.__name__ + ".leg.hybrid.leg_system").LegHybridSystem
+    for name in names:
+        try:
+            return import_module(f"{H.__name__}.{name}")
+        except ModuleNotFoundError:
+            continue
+    raise ModuleNotFoundError(f"{H.__name__}: none of {names}")
+
+
+def _cases(H):
+    LHS = _module(H, "leg.hybrid.leg_system", "hybrid.leg_system").LegHybridSystem
     leg = H.load_leg()
     s = LHS(leg)
     x, xt = benchmark_states(leg)       # the states of bench_jacobians.py
@@ -50,7 +60,7 @@ def _cases(H):
 
 def _orbit_cases(H):
     from importlib import import_module
-    orbit = import_module(H.__name__ + ".studies.orbit")
+    orbit = _module(H, "studies.orbit")
     cache = import_module("hopleg_pin.leg.cache").load_cache()
     x0 = np.array(cache["A"]["touchdown_state"])
     u = orbit.unknowns_of(x0)

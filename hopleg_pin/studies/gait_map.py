@@ -3,8 +3,9 @@ the *spine* continues the gait in x over its grid (:func:`~..robot.sweep.sweep_g
 from every spine orbit on the grid a *column* continues it in y over the y grid, going on
 past its bifurcations and locating them.
 
-The columns are independent tasks (:class:`~.parallel.CallTask`: this process, worker
-processes or a Dask cluster, the same map). A task carries the description's file, case and
+The spine, then the columns, are tasks (:class:`~.parallel.CallTask`: this process, worker
+processes or a Dask cluster, the same map; the spine on a pool, so that the workers are up
+before the map writes its first file and an interrupt finds them running). A task carries the description's file, case and
 ``--set`` overrides rather than the parsed parameters, so that every worker reads the robot
 as the command line did. With ``out`` the spine and every column are written as they finish
 (``spine.json``, ``col_NNN.json``, each with the map's identity), so an interrupted map
@@ -41,6 +42,14 @@ def _column(config, case, overrides, x_path, x, y_path, y_range, state) -> dict:
     from ..robot.sweep import sweep_gait
     p = replace_path(robot_params(config, case, overrides), x_path, x)
     return sweep_gait(p, y_path, *y_range, state).summary()
+
+
+def _spine(config, case, overrides, x_path, x_range, guess) -> dict:
+    """The map's x sweep (a task like the columns: on a pool the workers are up and
+    working before the first file of the map is written)."""
+    from ..robot.sweep import sweep_gait
+    return sweep_gait(robot_params(config, case, overrides), x_path, *x_range,
+                      guess).summary()
 
 
 def _summary_points(summary: dict):
@@ -119,7 +128,6 @@ def gait_map(config: str, case: str | None, overrides: Mapping[str, float] | Non
     through ``guess`` (a pre-strike state at the description's own x and y, which lie in
     the ranges); ``counts(done, total)`` counts orbits on the grids."""
     from ..analysis import grid_values
-    from ..robot.sweep import sweep_gait
     say = progress or (lambda m: None)
     runner = runner or SerialRunner()
     p = robot_params(config, case, overrides)
@@ -135,8 +143,10 @@ def gait_map(config: str, case: str | None, overrides: Mapping[str, float] | Non
 
     spine = _stored(out / "spine.json", ident) if out is not None else None
     if spine is None:
-        spine = sweep_gait(p, x_path, *x_range, guess, progress=say,
-                           counts=lambda d, n: counts(d, total) if counts else None).summary()
+        say(f"map: the spine, {x_path} over {nx} values")
+        spine = run_tasks(runner, [CallTask("spine", _spine, (
+            ident["config"], case, dict(overrides or {}), x_path, tuple(x_range),
+            tuple(float(v) for v in guess)))])["spine"].result
         if out is not None:
             _store(out / "spine.json", ident, spine)
     else:
