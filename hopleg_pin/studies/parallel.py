@@ -237,8 +237,16 @@ class PoolRunner:
         if self._pool is None:
             import multiprocessing as mp
             ctx = mp.get_context("spawn")
-            self._pool = ctx.Pool(self.workers, initializer=_worker_init,
-                                  initargs=(os.getpid(),))
+            # Ctrl-C while the pool launches its workers would cut the data a child reads
+            # to start (it then prints a traceback): the signal waits until they have it
+            mask = getattr(signal, "pthread_sigmask", None)     # POSIX only
+            blocked = mask(signal.SIG_BLOCK, {signal.SIGINT}) if mask else None
+            try:
+                self._pool = ctx.Pool(self.workers, initializer=_worker_init,
+                                      initargs=(os.getpid(),))
+            finally:
+                if mask:
+                    mask(signal.SIG_SETMASK, blocked)
         return self._pool
 
     def run(self, tasks: Sequence[SweepTask]) -> Iterator[TaskRecord]:
