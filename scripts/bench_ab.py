@@ -48,8 +48,8 @@ def _module(H, *names):
 
 def _cases(H):
     LHS = _module(H, "leg.hybrid.leg_system", "hybrid.leg_system").LegHybridSystem
-    leg = H.load_leg()
-    s = LHS(leg)
+    leg = _module(H, "leg.body.leg", "body.leg").load_leg()   # not H.load_leg: the package's
+    s = LHS(leg)                                             # exports name absolute paths
     x, xt = benchmark_states(leg)       # the states of bench_jacobians.py
     fm, sm = s.mode("flight"), s.mode(("stance", 1, -1))
     return {"flight rhs+jac": lambda: fm.rhs_and_jacobian(x), "flight rhs": lambda: fm.rhs(x),
@@ -64,7 +64,7 @@ def _orbit_cases(H):
     cache = import_module("hopleg_pin.leg.cache").load_cache()
     x0 = np.array(cache["A"]["touchdown_state"])
     u = orbit.unknowns_of(x0)
-    p = H.load_params().case("A")
+    p = _module(H, "leg.params", "params").load_params().case("A")
     prob = orbit.OrbitProblem(p)
     prob.plain_residual(u)
     return {"one period": lambda: prob.plain_residual(u), "monodromy": lambda: prob.monodromy(u),
