@@ -42,7 +42,7 @@ def test_the_generic_machinery_finds_the_legs_own_orbit_of_case_a():
 
 def test_the_controller_table_reaches_the_legs_parameters():
     p = load_robot(DESC)
-    for case, kv in (("A", 0.4), ("B", 0.0), ("C", -0.4)):   # the leg's cases, by name
+    for case in ("A", "B", "C"):                    # the leg's cases, by name
         q = p.case(case)
         assert leg_params(q.controller, q.source).control == \
             hl.load_params().case(case).control
