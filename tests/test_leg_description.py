@@ -84,3 +84,13 @@ def test_what_the_description_does_not_carry_is_refused(tmp_path):
     with pytest.raises(RobotError, match=r"contact\.heel = True is not carried"):
         from hopleg_pin.robot.orbit import system_for
         system_for(load_robot(f))
+
+
+def test_the_viewer_draws_the_generated_urdf():
+    """The viewer reads the visuals of a generated URDF from its text (there is no file)."""
+    from hopleg_pin.robot.orbit import system_for
+    from hopleg_pin.viz.robot import robot_geometry
+    body = system_for(load_robot(DESC)).body
+    assert body.urdf_text is not None and "<robot" in body.urdf_text
+    gm, _ = robot_geometry(body)
+    assert gm.ngeoms >= 3            # foot, shank, thigh (and the wheel) of the leg's URDF

@@ -105,14 +105,17 @@ class RigidModel:
             masses = params.link_masses()
             if text is not None or masses:
                 text = text if text is not None else Path(path).read_text()
-                self.model = pin.buildModelFromXML(_with_masses(text, masses, params.source,
-                                                                path.name))
+                text = _with_masses(text, masses, params.source, path.name)
+                self.model = pin.buildModelFromXML(text)
             else:
                 self.model = pin.buildModelFromUrdf(str(path))
         except (RuntimeError, ValueError) as e:
             first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise RobotError(f"{params.source}: model.urdf: {str(path)!r} does not parse "
                              f"({first}); allowed: a URDF file") from None
+        #: the URDF text the model was built from when it is not the file as it stands (a
+        #: generator's, or the file's with [model.mass] applied); None: the file
+        self.urdf_text = text
         m = self.model
         if m.nq != m.nv:
             raise RobotError(f"{params.source}: model.urdf: {str(path)!r} has joints with "

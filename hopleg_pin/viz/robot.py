@@ -171,8 +171,12 @@ def robot_geometry(body, *, segment_radius: float = 0.01):
     model = body.model
     path = Path(body.params.urdf_path)
     try:
-        gm = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.VISUAL,
-                                   package_dirs=[str(path.parent)])
+        if body.urdf_text is not None:      # a generator's URDF, or one with masses set
+            gm = pin.buildGeomFromUrdfString(model, body.urdf_text, pin.GeometryType.VISUAL,
+                                             package_dirs=[str(path.parent)])
+        else:
+            gm = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.VISUAL,
+                                       package_dirs=[str(path.parent)])
     except (RuntimeError, ValueError) as e:
         first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         raise InputError(f"view: the visuals of {str(path)!r} do not load ({first}); "
@@ -196,7 +200,8 @@ def robot_geometry(body, *, segment_radius: float = 0.01):
             name, f.parentJoint, i, pin.SE3(R, 0.5 * p),
             coal.Cylinder(segment_radius, length)))
         segments.append(name)
-    explicit = _material_names(path.read_text(encoding="utf-8"))
+    explicit = _material_names(body.urdf_text if body.urdf_text is not None else
+                               path.read_text(encoding="utf-8"))
     joints = sorted({g.parentJoint for g in gm.geometryObjects})
     for g in gm.geometryObjects:
         if g.name not in explicit:
