@@ -150,7 +150,9 @@ def _parse_cases(raw: Any, base: Any) -> Mapping[str, Mapping[str, Any]]:
     for name, overrides in raw.items():
         if not isinstance(overrides, Mapping):
             raise ParameterError(f"cases.{name}: got {overrides!r}; allowed: a table of "
-                                 f"dotted-path overrides such as Kv = 0.4 under [cases.{name}.control]")
+                                 f"dotted-path overrides of the tables "
+                                 f"({', '.join(_tables(base))}), e.g. "
+                                 f"[cases.{name}.{(_tables(base) or ['table'])[0]}]")
         flat = _flatten(overrides)
         for path, value in flat.items():
             replace_path(base, path, value, key=f"cases.{name}.{path}")  # validates
@@ -178,13 +180,19 @@ def _field(obj: Any, name: str, key: str) -> dataclasses.Field:
     raise ParameterError(f"{key}: unknown parameter {name!r}; allowed: {', '.join(names)}")
 
 
-def _split(path: str, key: str) -> list[str]:
+def _tables(p: Any) -> list[str]:
+    """The names of the tables of the parameter set ``p`` that a path may start with."""
+    return [f.name for f in dataclasses.fields(p) if f.name not in ("cases", "source")
+            and dataclasses.is_dataclass(getattr(p, f.name))]
+
+
+def _split(path: str, key: str, p: Any = None) -> list[str]:
     parts = path.split(".") if isinstance(path, str) else []
+    tables = ", ".join(f"{t}.*" for t in _tables(p)) if p is not None else "a table's field"
     if not parts or any(not s for s in parts):
-        raise ParameterError(f"{key}: not a dotted parameter path such as control.Kv")
+        raise ParameterError(f"{key}: not a dotted parameter path; allowed: {tables}")
     if parts[0] in ("cases", "source"):
-        raise ParameterError(f"{key}: cannot be set; allowed: body.*, springs.*, control.*, "
-                             f"readings.*, limits.*")
+        raise ParameterError(f"{key}: cannot be set; allowed: {tables}")
     return parts
 
 
@@ -207,7 +215,7 @@ def get_path(p: Any, path: str, *, key: str | None = None) -> float:
     boolean is refused with a message naming the key (sweeps need numbers)."""
     key = key or path
     obj: Any = p
-    parts = _split(path, key)
+    parts = _split(path, key, p)
     f = None
     for i, name in enumerate(parts):
         if not dataclasses.is_dataclass(obj):
@@ -230,7 +238,7 @@ def replace_path(p: Any, path: str, value: Any, *, key: str | None = None) -> An
     Values are in TOML units: a field stored in radians is addressed as ``alpha12_deg``.
     """
     key = key or path
-    parts = _split(path, key)
+    parts = _split(path, key, p)
 
     def rec(obj: Any, rest: list[str]) -> Any:
         fname, f = _step(obj, rest[0], key)
