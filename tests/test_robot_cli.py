@@ -120,3 +120,10 @@ def test_a_leg_only_command_names_what_takes_a_robot(cmd):
     r = hopleg(*cmd, "--config", COMPASS)
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert "describes a robot" in r.stderr and "orbit, simulate, sweep, map, tune, view" in r.stderr
+
+
+def test_a_runners_orbit_prints_its_phases_not_a_walkers_scuffing():
+    r = hopleg("orbit", "--config", str(ROOT / "examples" / "hopper.toml"))
+    assert r.returncode == 0, r.stderr
+    assert "flight time" in r.stdout and "duty factor" in r.stdout
+    assert "body weights" in r.stdout and "scuffing" not in r.stdout

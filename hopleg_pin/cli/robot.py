@@ -106,12 +106,17 @@ def orbit(args) -> int:
     if args.steps > 1:
         print(f"  {'return map':34s} {args.steps} steps: " + ", ".join(
             f"{r['period']:.6g} s / {r['step_length']:.6g} m" for r in s["steps"]))
-    for name, key, unit in (("return map period", "period", "s"),
-                            ("step length (mean)", "step_length", "m"),
-                            ("speed", "speed", "m/s"),
-                            ("energy lost at impact", "energy_lost_at_impact", "J"),
-                            ("potential energy released", "potential_energy_released", "J"),
-                            ("lowest strike contact (scuffing)", "min_strike_height", "m")):
+    rows = [("return map period", "period", "s"), ("step length (mean)", "step_length", "m"),
+            ("speed", "speed", "m/s"),
+            ("energy lost at impact", "energy_lost_at_impact", "J"),
+            ("potential energy released", "potential_energy_released", "J")]
+    if p.model.shape == "runner":
+        rows += [("flight time", "flight_time", "s"), ("stance time", "stance_time", "s"),
+                 ("duty factor (stance / period)", "duty_factor", ""),
+                 ("peak ground force", "peak_normal_force_bw", "body weights")]
+    else:
+        rows += [("lowest strike contact (scuffing)", "min_strike_height", "m")]
+    for name, key, unit in rows:
         print(f"  {name:34s} {s[key]:12.6g} {unit}")
     from .orbit import print_multipliers, stability_line
     print(stability_line(s["stable"], s["spectral_radius"]))
