@@ -21,12 +21,9 @@ def is_robot(args) -> bool:
 
 
 def robot_params(args):
-    from ..config import replace_paths
-    from ..robot.description import load_robot
-    p = load_robot(args.config)
-    if getattr(args, "case", None):
-        p = p.case(args.case)
-    return replace_paths(p, set_overrides(getattr(args, "set", None)))
+    from ..robot.api import robot_params as of
+    return of(args.config, getattr(args, "case", None) or None,
+              set_overrides(getattr(args, "set", None)))
 
 
 def params_record(p) -> dict:
@@ -188,13 +185,8 @@ def simulate(args) -> int:
 def sweep(args) -> int:
     from ..robot.start import start_gait
     from ..robot.sweep import sweep_gait
-    from .sweep import check_range
     p = robot_params(args)
-    v0 = check_range(p, "--param", args.param, args.lo, args.hi, args.step)
-    if not args.lo - 1e-9 <= v0 <= args.hi + 1e-9:
-        raise CliError(f"--from/--to: the description's {args.param} = {v0:g} is outside "
-                       f"[{args.lo:g}, {args.hi:g}]; allowed: a range that contains it (or "
-                       f"--set {args.param}=VALUE inside the range)")
+    _in_range(p, "--param", args.param, args.lo, args.hi, args.step)
     out = out_dir(args.out)
     st = start_gait(p, analyse=False, guess=_guess(args, p), progress=say)
     if not st.converged:
@@ -222,13 +214,14 @@ def sweep(args) -> int:
     return 0
 
 
-def _in_range(p, opt: str, path: str, lo: float, hi: float, step: float, names) -> float:
+def _in_range(p, opt: str, path: str, lo: float, hi: float, step: float,
+              names=("--from", "--to", "--step"), where: str = "--from/--to") -> float:
     """The range checked as for a sweep, with the description's own value inside it (a
     robot's study starts from its own parameter values)."""
     from .sweep import check_range
     v0 = check_range(p, opt, path, lo, hi, step, names=names)
     if not lo - 1e-9 <= v0 <= hi + 1e-9:
-        raise CliError(f"{names[0].split()[0]}: the description's {path} = {v0:g} is outside "
+        raise CliError(f"{where}: the description's {path} = {v0:g} is outside "
                        f"[{lo:g}, {hi:g}]; allowed: a range that contains it (or --set "
                        f"{path}=VALUE inside the range)")
     return v0
@@ -243,8 +236,10 @@ def map_(args) -> int:
     p = robot_params(args)
     if args.x == args.y:
         raise CliError(f"--x and --y: both {args.x!r}; allowed: two different parameters")
-    _in_range(p, "--x", args.x, *args.x_range, names=("--x-range LO", "HI", "STEP"))
-    _in_range(p, "--y", args.y, *args.y_range, names=("--y-range LO", "HI", "STEP"))
+    _in_range(p, "--x", args.x, *args.x_range, names=("--x-range LO", "HI", "STEP"),
+              where="--x-range")
+    _in_range(p, "--y", args.y, *args.y_range, names=("--y-range LO", "HI", "STEP"),
+              where="--y-range")
     guess = _guess(args, p)
     runner = runner_from_args(args)     # a scheduler is reached before anything is written
     out = None

@@ -44,7 +44,7 @@ def step_record(system, run: HybridRun, x_plus) -> dict:
                                        b.point(x_plus[:n], b.stance)))
     xs = np.vstack([a.x for a in run.arcs])
     heights = [b.height(x[:n], b.strike) for x in xs]
-    runner = getattr(system, "contacts", None) is not None
+    runner = system.params.model.shape == "runner"
     stance_arcs = [a for a in run.arcs if not runner or a.mode[0] != "flight"]
     forces = [float(b.ground.normal @ system.contact_force(x, a.mode))
               for a in stance_arcs for x in a.x]

@@ -29,7 +29,7 @@ from ..analysis import (FloquetResult, SectionProblem, ShootingStatus, Simulatio
                         floquet, match_multipliers, newton_solve, spectral_radius)
 from ..hybrid.engine import HybridRun, RunStatus, central_differences, run_hybrid
 from .description import RobotParams
-from .runner import FLIGHT, RunnerMode, RunnerSystem
+from .runner import PHASES_PER_STEP, RunnerMode, RunnerSystem
 from .walker import STANCE, WalkerSystem, default_scale
 
 __all__ = ["WalkerOrbitProblem", "RunnerOrbitProblem", "WalkerOrbitResult", "find_gait",
@@ -57,27 +57,36 @@ class WalkerOrbitProblem(SectionProblem):
     """The section map of one parameter set and its derivatives (the robot's side of
     :class:`~hopleg_pin.analysis.SectionProblem`, where the law of M and DP lives)."""
 
+    system_class = WalkerSystem
+    #: the phases one step may have, each up to ``limits.max_step_time``
+    phases_per_step = 1
+
     def __init__(self, params: RobotParams | WalkerSystem, steps: int = 1):
         if not (isinstance(steps, int) and steps >= 1):
             raise ValueError(f"steps: got {steps!r}; allowed: a whole number >= 1")
         #: steps of the return map: 1 for a period-one gait, 2 after a period doubling
         self.steps = steps
-        self.system = params if isinstance(params, WalkerSystem) else WalkerSystem(params)
+        self.system = params if isinstance(params, self.system_class) else \
+            self.system_class(params)
         self.params = self.system.params
         self.body = self.system.body
         n = self.system.state_dim
-        # the section's chart: the translations are fixed by the gauge, and one coordinate
-        # by the strike's height h = 0 (else a start off the section, whose strike contact
-        # then becomes the stance contact off the ground, maps back with multiplier -1)
-        self.solved = self.body.index[self.params.model.section_coordinate]
-        fixed = set(self.body.trans) | {self.solved}
+        fixed = self._fixed()
         self.unknowns = self.rows = np.array([i for i in range(n) if i not in fixed])
         self.scale = default_scale(self.body)[self.unknowns]
         lim = self.params.limits
         self.rtol, self.atol = lim.rtol, lim.atol
-        self.t_max = steps * lim.max_step_time
+        self.t_max = steps * self.phases_per_step * lim.max_step_time
         self._last = None
         self._q_solved = None          # warm start of the solved coordinate
+
+    def _fixed(self) -> set:
+        """The state components the chart computes: the translations are fixed by the
+        gauge, and one coordinate by the strike's height h = 0 (else a start off the
+        section, whose strike contact then becomes the stance contact off the ground, maps
+        back with multiplier -1)."""
+        self.solved = self.body.index[self.params.model.section_coordinate]
+        return set(self.body.trans) | {self.solved}
 
     # ------------------------------------------------------------------ the chart
     def state_of(self, u) -> np.ndarray:
@@ -163,8 +172,8 @@ class WalkerOrbitProblem(SectionProblem):
                                    eps * np.maximum(np.abs(u), self.scale))
 
     def floquet(self, M, x0) -> FloquetResult:
-        s = self.system
-        return floquet(M, (("time shift", s.rhs(x0)),
+        # the time shift: the field in which the section event is met
+        return floquet(M, (("time shift", self.field_before(x0)),
                            ("symmetry", self.body.symmetry_vector())),
                        n_zero=None, tol=1e-5, angle_tol=1e-3, zero_tol=1e-6)
 
@@ -176,25 +185,16 @@ class RunnerOrbitProblem(WalkerOrbitProblem):
     the touchdown's reset (impact, relabelling) and the run through stance, lift-off and
     flight (and any other events) to the next touchdown of the strike contact."""
 
+    system_class = RunnerSystem
+    phases_per_step = PHASES_PER_STEP
+
     def __init__(self, params, steps: int = 1):
-        system = params if isinstance(params, RunnerSystem) else RunnerSystem(params)
-        if not (isinstance(steps, int) and steps >= 1):
-            raise ValueError(f"steps: got {steps!r}; allowed: a whole number >= 1")
-        self.steps = steps
-        self.system = system
-        self.params = system.params
-        self.body = system.body
-        n = system.state_dim
+        super().__init__(params, steps)
         self.strike = self.body.strike
-        self.unknowns = self.rows = np.array([i for i in range(n)
-                                              if i not in set(self.body.trans)])
-        self.scale = default_scale(self.body)[self.unknowns]
-        lim = self.params.limits
-        self.rtol, self.atol = lim.rtol, lim.atol
-        self.t_max = steps * 4 * lim.max_step_time
-        self._last = None
-        self._q_solved = None
         self._before = None            # the mode the section event is met in (last run)
+
+    def _fixed(self) -> set:
+        return set(self.body.trans)    # the strike contact at the origin is on the ground
 
     def state_of(self, u) -> np.ndarray:
         x = np.zeros(self.system.state_dim)
@@ -248,12 +248,6 @@ class RunnerOrbitProblem(WalkerOrbitProblem):
                     out.append((start, HybridRun(run.status, arcs, evs)))
                     start, arcs, evs = run.events[k].x_plus, [], []
         return out
-
-    def floquet(self, M, x0) -> FloquetResult:
-        s = self.system
-        return floquet(M, (("time shift", self.field_before(x0)),
-                           ("symmetry", self.body.symmetry_vector())),
-                       n_zero=None, tol=1e-5, angle_tol=1e-3, zero_tol=1e-6)
 
 
 @dataclass(frozen=True)

@@ -37,10 +37,13 @@ from .description import RobotError, RobotParams
 from . import walker as _walker
 from .walker import _checked_jacobian, _fd, _field_jacobian, WalkerSystem
 
-__all__ = ["RunnerSystem", "RunnerMode", "FLIGHT", "STANCE_PHASE"]
+__all__ = ["RunnerSystem", "RunnerMode", "FLIGHT", "STANCE_PHASE", "PHASES_PER_STEP"]
 
 FLIGHT = "flight"
 STANCE_PHASE = "stance"
+#: the phases a runner's step may have (stance, flight and others), each up to
+#: ``limits.max_step_time``: a step's time limit
+PHASES_PER_STEP = 4
 
 
 class RunnerMode(NamedTuple):
@@ -75,7 +78,7 @@ class RunnerSystem(WalkerSystem):
         b = self.body
         d = params.model
         self.contacts = tuple(dict.fromkeys((d.stance, d.strike)))
-        self._frame = {name: b._frame(name, "model.contacts") for name in self.contacts}
+        self._frame = {d.stance: b.stance, d.strike: b.strike}   # checked by the model
         self._modes: dict = {}
         self._enter = getattr(self.controller, "enter", None)
         self._switches = getattr(self.controller, "switches", None)
@@ -235,15 +238,8 @@ class RunnerSystem(WalkerSystem):
     def touchdown_reset(self, x, contact: str) -> np.ndarray:
         """The plastic impact of ``contact`` (every other contact released), with the
         relabelling when it is the strike."""
+        if contact == self.params.model.strike:
+            return self.reset(x)                    # the walker's: impact, relabelling
         q, v = x[:self.nq], x[self.nq:]
         v_plus, _ = self.body.plastic_impact(q, v, self._frame[contact])
-        out = np.concatenate([q, v_plus])
-        return self.body.relabel(out) if contact == self.params.model.strike else out
-
-    def impact(self, x) -> np.ndarray:
-        q, v = x[:self.nq], x[self.nq:]
-        v_plus, _ = self.body.plastic_impact(q, v, self.body.strike)
         return np.concatenate([q, v_plus])
-
-    def reset(self, x) -> np.ndarray:
-        return self.touchdown_reset(x, self.params.model.strike)

@@ -10,6 +10,7 @@ import numpy as np
 from ..hybrid.engine import RunStatus, run_hybrid
 from .description import RobotError
 from .indicators import indicator_function
+from .runner import PHASES_PER_STEP
 from .walker import STANCE, WalkerSystem
 
 __all__ = ["start_state", "simulate_steps", "RobotSimulation"]
@@ -56,11 +57,9 @@ def simulate_steps(system: WalkerSystem, steps: int, x0: np.ndarray | None = Non
                          f"{system.state_dim} ([q, v] of the URDF's joints)")
     recs, pres, ts, xs, modes = [], [], [], [], []
     t0, status, msg = 0.0, RunStatus.COMPLETED, ""
-    runner = hasattr(system, "stance_key")
+    runner = p.model.shape == "runner"
     key = system.stance_key(x) if runner else STANCE
-    # a runner's step holds a lift-off and a flight (and maybe other events) before its
-    # strike: each phase may last max_step_time
-    t_step = p.limits.max_step_time * (4 if runner else 1)
+    t_step = p.limits.max_step_time * (PHASES_PER_STEP if runner else 1)
     for k in range(steps):
         run = run_hybrid(system, key, x, t0=t0, stop=lambda e: e.name == p.model.section,
                          t_max=t0 + t_step, rtol=p.limits.rtol, atol=p.limits.atol)

@@ -21,20 +21,12 @@ from typing import Callable, Mapping
 
 from ..errors import InputError
 from ..files import write_atomic
-from ..config import get_path, replace_path, replace_paths
+from ..config import get_path, replace_path
+from ..robot.api import robot_params
 from .parallel import CallTask, SerialRunner, run_tasks
 from .sweep import ranges_where
 
-__all__ = ["GaitMap", "gait_map", "robot_params", "render_gait_map", "check_map_dir"]
-
-
-def robot_params(config: str, case: str | None, overrides: Mapping[str, float] | None):
-    """The robot of ``config`` at ``case`` with ``overrides`` (as ``--set`` gives them)."""
-    from ..robot.description import load_robot
-    p = load_robot(config)
-    if case:
-        p = p.case(case)
-    return replace_paths(p, dict(overrides or {}))
+__all__ = ["GaitMap", "gait_map", "render_gait_map", "check_map_dir"]
 
 
 def _column(config, case, overrides, x_path, x, y_path, y_range, state) -> dict:

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..config import replace_path
-from .gait_map import robot_params
+from ..robot.api import robot_params
 from .tuning import EvalStatus, Evaluation, _nearest, _quiet
 
 __all__ = ["GaitEvaluator", "gait_values", "STEP_VALUE_NAMES"]
