@@ -279,11 +279,13 @@ def params_from_dict(data: Mapping[str, Any], source: str = "<dict>") -> Params:
     sections = {"body": Body, "springs": Springs, "control": Control, "readings": Readings,
                 "limits": Limits}
     optional = {"ground": Ground, "contact": Contact}   # default: the paper's model
-    unknown = set(data) - set(sections) - set(optional) - {"cases"}
+    # [torso]: the upper body of the running biped (hopleg_pin.biped), which the leg stands
+    # in for by its wheel; the biped reads and checks it
+    unknown = set(data) - set(sections) - set(optional) - {"cases", "torso"}
     if unknown:
         k = sorted(unknown)[0]
         raise ParameterError(f"{k}: unknown table; allowed tables: "
-                             f"{', '.join(sorted(sections))}, cases")
+                             f"{', '.join(sorted(sections))}, cases, torso")
     built = {}
     for name, cls in sections.items():
         if name not in data:
