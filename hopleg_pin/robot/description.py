@@ -111,6 +111,12 @@ class RobotDescription:
                    default=None)
     mass_links: tuple[tuple[str, tuple[str, ...]], ...] = _m(
         "the links each name of ``mass`` sets", default=())
+    orbits: str = _m("a JSON file of converged orbits (relative to the TOML file), the start "
+                     "of a search for a named case ('' for none; scripts/build_robot_cache.py "
+                     "writes it)", default="")
+    contact_labels: tuple[tuple[str, str], ...] = _m(
+        "a name for each contact frame (e.g. toe_l = \"left\"): the physical stance contact "
+        "of each simulated step is reported under it as stance_leg", default=())
 
 
 @dataclass(frozen=True)
@@ -141,6 +147,7 @@ class RobotParams:
     cases: Mapping[str, Mapping[str, Any]] = field(
         default_factory=lambda: MappingProxyType({}), metadata=dict(doc="named cases", unit="-"))
     source: str = _m("file the description was read from", default="<dict>")
+    case_name: str = _m("the named case these parameters are ('' for none)", default="")
 
     def case(self, name: str) -> "RobotParams":
         if name not in self.cases:
@@ -150,7 +157,7 @@ class RobotParams:
         p = self
         for path, value in self.cases[name].items():
             p = replace_path(p, path, value)
-        return p
+        return dataclasses.replace(p, case_name=name)
 
     def link_masses(self) -> dict[str, float]:
         """The masses that replace the URDF's, link by link [kg]."""
@@ -304,6 +311,16 @@ def _options(table: Any, src: str):
     return cls(**{k: (v if isinstance(v, str) else float(v)) for k, v in table.items()})
 
 
+def _labels(table: Any, src: str) -> tuple[tuple[str, str], ...]:
+    if table is None:
+        return ()
+    if not isinstance(table, Mapping) or not all(isinstance(v, str) and v
+                                                 for v in table.values()):
+        raise RobotError(f"{src}: model.contact_labels: got {table!r}; allowed: a table of "
+                         f"frame = \"name\" (e.g. toe_l = \"left\")")
+    return tuple(table.items())
+
+
 def _count(v: Any, key: str, src: str) -> int:
     if isinstance(v, bool) or not isinstance(v, int) or v < 1:
         raise RobotError(f"{src}: {key}: got {v!r}; allowed: a whole number >= 1")
@@ -346,8 +363,9 @@ def robot_from_dict(data: Mapping, source: str) -> RobotParams:
         section=m.get("section", "strike"), indicators=m.get("indicators", "steps"),
         start=_start(m.get("start", {}), source),
         start_steps=_count(m.get("start_steps", 30), "model.start_steps", source),
+        orbits=m.get("orbits", ""), contact_labels=_labels(m.get("contact_labels"), source),
         **dict(zip(("mass", "mass_links"), _mass(m.get("mass"), source))))
-    for key in ("controller", "section", "indicators"):
+    for key in ("controller", "section", "indicators", "orbits"):
         if not isinstance(getattr(desc, key), str):
             raise RobotError(f"{source}: model.{key}: got {getattr(desc, key)!r}; allowed: a "
                              f"string")

@@ -42,6 +42,24 @@ class RobotSimulation:
     x: np.ndarray = field(repr=False)
     message: str = ""
     modes: tuple = field(default=(), repr=False)   # the mode of each sample
+    step_of: np.ndarray = field(default=None, repr=False)   # the step of each sample
+
+    def physical_x(self, system: WalkerSystem) -> np.ndarray:
+        """The samples in the coordinates of the start (the relabelling undone): step k's
+        states are k relabellings away from the start's joint names (for a biped: the left
+        leg stays the left leg)."""
+        b = system.body
+        n = b.nq
+        S, c = b.relabel_matrix, b.relabel_offset
+        Si = np.linalg.inv(S)
+        X = np.array(self.x, dtype=float)
+        if self.step_of is None or not len(X):
+            return X
+        for k in range(1, int(self.step_of.max()) + 1):
+            rows = self.step_of >= k
+            X[rows, :n] = (X[rows, :n] - c) @ Si.T
+            X[rows, n:] = X[rows, n:] @ Si.T
+        return X
 
 
 def simulate_steps(system: WalkerSystem, steps: int, x0: np.ndarray | None = None, *,
@@ -55,7 +73,9 @@ def simulate_steps(system: WalkerSystem, steps: int, x0: np.ndarray | None = Non
     if x.shape != (system.state_dim,):
         raise RobotError(f"start state: got {x.shape[0]} numbers; allowed: "
                          f"{system.state_dim} ([q, v] of the URDF's joints)")
-    recs, pres, ts, xs, modes = [], [], [], [], []
+    recs, pres, ts, xs, modes, ks = [], [], [], [], [], []
+    labels = dict(p.model.contact_labels)
+    contacts = (p.model.stance, p.model.strike) if p.model.relabel else (p.model.stance,) * 2
     t0, status, msg = 0.0, RunStatus.COMPLETED, ""
     runner = p.model.shape == "runner"
     key = system.stance_key(x) if runner else STANCE
@@ -69,6 +89,7 @@ def simulate_steps(system: WalkerSystem, steps: int, x0: np.ndarray | None = Non
                 ts.append(tt)
                 xs.append(arc.sample(tt, system.state_dim))
                 modes += [arc.mode] * len(tt)
+                ks.append(np.full(len(tt), k))
         if run.status is not RunStatus.COMPLETED or not run.events or \
                 run.events[-1].name != p.model.section:
             status = run.status if run.status is not RunStatus.COMPLETED else RunStatus.FELL
@@ -77,6 +98,10 @@ def simulate_steps(system: WalkerSystem, steps: int, x0: np.ndarray | None = Non
         ev = run.events[-1]
         rec = dict(record(system, run, x))
         rec.update(index=k, t_strike=float(ev.t))
+        stance = contacts[k % 2]       # the physical contact: each relabelling swaps them
+        rec.update(stance_contact=stance)
+        if stance in labels:
+            rec.update(stance_leg=labels[stance])
         recs.append(rec)
         pres.append(ev.x_minus.copy())
         x, t0, key = ev.x_plus, float(ev.t), ev.mode_after
@@ -84,4 +109,5 @@ def simulate_steps(system: WalkerSystem, steps: int, x0: np.ndarray | None = Non
             progress(k + 1, steps)
     t = np.concatenate(ts) if ts else np.zeros(0)
     X = np.vstack(xs) if xs else np.zeros((0, system.state_dim))
-    return RobotSimulation(status, tuple(recs), tuple(pres), t, X, msg, tuple(modes))
+    K = np.concatenate(ks) if ks else np.zeros(0, dtype=int)
+    return RobotSimulation(status, tuple(recs), tuple(pres), t, X, msg, tuple(modes), K)

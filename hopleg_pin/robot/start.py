@@ -1,7 +1,8 @@
-"""Where a gait search starts: the user's guess, else the attractor reached by simulating
-``model.start_steps`` steps from the description's start state (Newton polishes the last
-pre-strike state). A robot has no cached orbits, so a search that finds an attractor finds
-whichever gait the start falls into: the route says so."""
+"""Where a gait search starts: the user's guess, else the description's stored orbit
+(``model.orbits``: the one converged for exactly these parameters, else the case's own),
+else the attractor reached by simulating ``model.start_steps`` steps from the description's
+start state (Newton polishes the last pre-strike state). A search from an attractor or from
+another parameter set's orbit finds whichever gait it falls into: the route says so."""
 
 from __future__ import annotations
 
@@ -25,12 +26,14 @@ class GaitStart:
     route: str
     message: str = ""
     steps: int = 1                       # of the return map
-    kind: str = "simulate"               # 'guess' or 'simulate'
+    kind: str = "simulate"               # 'guess', 'cache', 'case' or 'simulate'
 
     def record(self) -> dict:
-        # a simulated attractor is whichever gait the start falls into
+        # a simulated attractor is whichever gait the start falls into; a stored orbit of
+        # other parameters may lead Newton to another family
         return dict(route=self.route, route_kind=self.kind, route_from_case=None,
-                    route_from_parameters={}, route_may_leave_family=self.kind != "guess")
+                    route_from_parameters={},
+                    route_may_leave_family=self.kind not in ("guess", "cache"))
 
 
 def start_gait(p: RobotParams, *, guess=None, check_fd: bool = False, analyse: bool = True,
@@ -49,6 +52,20 @@ def start_gait(p: RobotParams, *, guess=None, check_fd: bool = False, analyse: b
             return GaitStart(True, res, "Newton from the given guess", steps=steps,
                              kind="guess")
         fails.append(f"Newton from the given guess: {res.status.value}")
+    else:
+        from .cache import cached_guess
+        hit = cached_guess(p)
+        if hit is not None:
+            x, exact, case = hit
+            what = (f"the stored orbit of case {case!r} (these parameters)" if exact else
+                    f"the stored orbit of case {case!r} (converged for its own parameters, "
+                    f"not these)")
+            say(f"orbit: Newton from {what}")
+            res = find_gait(system, x, check_fd=check_fd, analyse=analyse, steps=steps)
+            if res.converged:
+                return GaitStart(True, res, f"Newton from {what}", steps=steps,
+                                 kind="cache" if exact else "case")
+            fails.append(f"Newton from {what}: {res.status.value}")
     n = p.model.start_steps
     say(f"orbit: simulating {n} steps from the description's start state")
     sim = simulate_steps(system, n, progress=lambda k, m: say(f"orbit: step {k}/{m}")

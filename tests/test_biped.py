@@ -1,0 +1,165 @@
+"""The running biped: its body from the tables, the physics of its phases and impacts, its
+running orbit and the commands on it."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from hopleg_pin.biped.body import body_of_table, load_body
+from hopleg_pin.errors import InputError
+from hopleg_pin.hybrid.engine import run_hybrid
+from hopleg_pin.robot.api import robot_params
+from hopleg_pin.robot.orbit import system_for
+from hopleg_pin.robot.runner import RunnerMode
+from hopleg_pin.robot.simulate import simulate_steps, start_state
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT / "hopleg_pin" / "data"
+MALE = DATA / "biped_deleva1996_male.toml"
+
+
+def _system(**sets):
+    return system_for(robot_params(MALE, None, sets or None))
+
+
+def _passive():
+    p = robot_params(MALE)
+    return system_for(dataclasses.replace(p, model=dataclasses.replace(p.model,
+                                                                        controller="none")))
+
+
+# ------------------------------------------------------------------------------ the body
+def test_torso_is_de_levas_upper_body_lumped():
+    """Mass: head + trunk + 2 arms = the table's body without its legs; CoM height and
+    inertia recomputed here from de Leva's Table 4 numbers for the male reference subject
+    (lengths in mm as printed)."""
+    b = body_of_table(DATA / "deleva1996_male.toml")
+    m = 73.0
+    segs = [  # (mass fraction, count, length m, CoM from the upper end, r_sag, top above hip)
+        (0.0694, 1, 0.2429, 0.5002, 0.303, 0.6033 + 0.2429),
+        (0.4346, 1, 0.6033, 0.5138, 0.328, 0.6033),
+        (0.0271, 2, 0.2817, 0.5772, 0.285, 0.5155),
+        (0.0162, 2, 0.2689, 0.4574, 0.276, 0.5155 - 0.2817),
+        (0.0061, 2, 0.0862, 0.7900, 0.628, 0.5155 - 0.2817 - 0.2689)]
+    ms = [f * n * m for f, n, *_ in segs]
+    zs = [top - c * L for _, _, L, c, _, top in segs]
+    M = sum(ms)
+    h = sum(a * z for a, z in zip(ms, zs)) / M
+    J = sum(mi * (r * L) ** 2 for mi, (_, _, L, _, r, _) in zip(ms, segs)) + \
+        sum(mi * (z - h) ** 2 for mi, z in zip(ms, zs))
+    assert b.torso.mass == pytest.approx(M, rel=1e-4)
+    assert b.torso.com_height == pytest.approx(h, rel=1e-4)
+    assert b.torso.inertia == pytest.approx(J, rel=1e-4)
+    assert b.torso.mass + 2 * sum(b.masses) == pytest.approx(73.0, rel=1e-3)
+
+
+def test_urdf_model_has_the_tables_mass_and_torso_com():
+    s = _system()
+    b = s.body
+    assert b.total_mass == pytest.approx(73.0, rel=1e-3)
+    body = load_body(s.params)
+    q = pin.neutral(b.model)
+    # upright torso, legs hanging: the torso's CoM frame is com_height above the hip
+    com = b.point(q, b.model.getFrameId("torso_com")) - b.point(q, b.model.getFrameId("hip"))
+    assert com == pytest.approx([0.0, body.torso.com_height], abs=1e-12)
+
+
+def test_paper_table_gives_the_wheel_as_torso():
+    b = body_of_table(DATA / "zelei2019.toml")
+    assert (b.torso.mass, b.torso.inertia) == pytest.approx((0.6028 * 73.0, 1.978))
+
+
+def test_a_table_without_torso_names_the_missing_key(tmp_path):
+    text = (DATA / "deleva1996_male.toml").read_text()
+    cut = text[:text.index("[torso]")] + text[text.index("[springs]"):]
+    (tmp_path / "legs.toml").write_text(cut)
+    desc = MALE.read_text().replace('table = "deleva1996_male.toml"',
+                                    f'table = "{tmp_path / "legs.toml"}"')
+    (tmp_path / "biped.toml").write_text(desc.replace(
+        'orbits = "biped_deleva1996_male_orbits.json"', ''))
+    with pytest.raises(InputError) as e:
+        system_for(robot_params(tmp_path / "biped.toml"))
+    msg = str(e.value)
+    assert "\n" not in msg and "torso: missing" in msg and "legs.toml" in msg
+
+
+# ------------------------------------------------------------------------------ physics
+def _flying_state(s, seed=0):
+    rng = np.random.default_rng(seed)
+    x = start_state(s)
+    n = s.nq
+    x[s.body.index["base_z"]] += 1.5
+    x[n:] += rng.normal(0.0, 1.0, n)
+    return x
+
+
+def test_passive_flight_keeps_energy_and_angular_momentum_about_the_com():
+    s = _passive()
+    n, b = s.nq, s.body
+    x0 = _flying_state(s)
+    run = run_hybrid(s, s.flight_key(x0), x0, t_max=0.3, rtol=1e-11, atol=1e-11)
+    assert [a.mode.phase for a in run.arcs] == ["flight"]
+    x1 = run.arcs[-1].x[-1]
+
+    def L(x):
+        return pin.computeCentroidalMomentum(b.model, b.data, x[:n], x[n:]).angular[1]
+    assert sum(b.energy(x1)) == pytest.approx(sum(b.energy(x0)), abs=1e-7)
+    assert L(x1) == pytest.approx(L(x0), abs=1e-8)
+    assert abs(L(x0)) > 1.0                    # a real test: the body spins
+
+
+def test_touchdown_keeps_angular_momentum_about_the_new_contact():
+    s = _system()
+    n, b = s.nq, s.body
+    x = _flying_state(s, seed=3)
+    q, v = x[:n], x[n:]
+    toe = b.strike
+    p = b.point(q, toe)
+
+    def L_about(v):
+        hg = pin.computeCentroidalMomentum(b.model, b.data, q, v)
+        G = b.data.com[0]
+        r = (G[0] - p[0], G[2] - p[1])
+        return hg.angular[1] + r[1] * hg.linear[0] - r[0] * hg.linear[2]
+    v_plus, impulse = b.plastic_impact(q, v, toe)
+    assert np.linalg.norm(b.point_jacobian(q, toe) @ v_plus) < 1e-10    # the toe stops
+    assert L_about(v_plus) == pytest.approx(L_about(v), abs=1e-9)
+    assert np.linalg.norm(impulse) > 1.0
+
+
+def test_stance_contact_force_is_newton_for_the_whole_body():
+    s = _system()
+    n, b = s.nq, s.body
+    x = start_state(s)
+    key = s.stance_key(x)
+    a = s.mode_rhs(x, key)[n:]
+    f = s.contact_force(x, key)
+    pin.centerOfMass(b.model, b.data, x[:n], x[n:], a)
+    acom = b.data.acom[0][[0, 2]]
+    g = np.linalg.norm(b.model.gravity.linear)
+    assert f == pytest.approx(b.total_mass * (acom + np.array([0.0, g])), abs=1e-6)
+
+
+def test_energy_law_pumps_toward_E0():
+    """The stance laws' power at the ankle and knee has the sign of E0 - E (7)-(8)."""
+    s = _system()
+    c = s.controller
+    n = s.nq
+    x = start_state(s)
+    q, v = x[:n], x[n:]
+    E = c.energy(q, v)
+    key = s.stance_key(x)
+    _, k, a = c.j["l"]
+    for E0 in (E - 50.0, E + 50.0):
+        c.o = dataclasses.replace(c.o, E0=E0)
+        tau = s.torques(x, key)
+        springs = -c.kB * (q[a] - c.ankle_rest) * v[a] - c.kC * (q[k] - c.knee_rest) * v[k]
+        power = tau[a] * v[a] + tau[k] * v[k] - springs
+        assert np.sign(power) == np.sign(E0 - E)
