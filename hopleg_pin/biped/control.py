@@ -11,8 +11,9 @@ by the stance hip)
     ``-P_E (E - E0) sgn(q')`` (E: the whole body's kinetic and gravitational energy and the
     stance leg's spring energy), the sign pair the controller's state;
   - stance hip: the torso's pitch held by a PD, ``tau = torso_Kp (pitch - pitch_ref) +
-    torso_Kd pitch' - tau_swing_hip`` (the role of (9) on a real body: the torso feels the PD
-    alone, the swing hip's reaction cancelled);
+    torso_Kd pitch' - swing_compensation tau_swing_hip`` (the role of (9) on a real body:
+    with ``swing_compensation = 1``, the default, the torso feels the PD alone, the swing
+    hip's reaction cancelled);
   - swing leg r: the swing laws below.
 flight
   - leading leg r: the ankle and knee springs with the damping (3)-(4) (the paper's flight
@@ -31,6 +32,15 @@ swing laws (not in the paper)
 
 Units: torques N m; angles rad inside (``*_deg`` options in degrees); see the [controller]
 table of ``hopleg_pin/data/biped_deleva1996_male.toml`` for each gain's unit.
+
+The Jacobian d torques / d(q, v) (:meth:`RunningLaws.torques_jacobian`, which the runner's
+variational equations call) is analytic and comes from the same code as the torques: each law
+is written once, on numbers that are either floats (:meth:`RunningLaws.torques`) or
+:class:`_Dual` numbers carrying their gradient. The nonlinear signals give their gradients
+from Pinocchio (d(H v)/dq by RNEA derivatives, the toe's velocity derivatives in LOCAL
+rotated to the world); the angular momentum about the toe is written as ``-xi(q)^T H v``, xi
+the generalized velocity of a rigid rotation of the whole body about the toe (the base
+translations and the pitch: the base's slider links are massless).
 """
 
 from __future__ import annotations
@@ -57,6 +67,57 @@ def _sign(x: float) -> int:
     return 1 if x >= 0.0 else -1
 
 
+class _Dual:
+    """A number with its gradient d/d(q, v) (2 nq,): the laws' arithmetic on these gives the
+    rows of the torques' Jacobian (forward-mode differentiation of the one written law)."""
+
+    __slots__ = ("val", "grad")
+
+    def __init__(self, val, grad):
+        self.val, self.grad = float(val), grad
+
+    def __add__(self, o):
+        if isinstance(o, _Dual):
+            return _Dual(self.val + o.val, self.grad + o.grad)
+        return _Dual(self.val + o, self.grad)
+
+    __radd__ = __add__
+
+    def __neg__(self):
+        return _Dual(-self.val, -self.grad)
+
+    def __sub__(self, o):
+        return self + (-o)
+
+    def __rsub__(self, o):
+        return (-self) + o
+
+    def __mul__(self, o):
+        if isinstance(o, _Dual):
+            return _Dual(self.val * o.val, self.val * o.grad + o.val * self.grad)
+        return _Dual(self.val * o, o * self.grad)
+
+    __rmul__ = __mul__
+
+    def __pow__(self, p: int):
+        return _Dual(self.val ** p, p * self.val ** (p - 1) * self.grad)
+
+
+class _At:
+    """A state as the laws read it: ``q``, ``v`` the arrays, or with ``grad`` lists of
+    :class:`_Dual` coordinates (unit gradients); ``q0``, ``v0`` the arrays."""
+
+    def __init__(self, q, v, grad: bool):
+        self.q0, self.v0, self.grad = np.asarray(q, dtype=float), np.asarray(v, dtype=float), grad
+        self.q, self.v = self.q0, self.v0
+        self._kinetic = None
+        if grad:
+            n = len(q)
+            e = np.eye(2 * n)
+            self.q = [_Dual(q[i], e[i]) for i in range(n)]
+            self.v = [_Dual(v[i], e[n + i]) for i in range(n)]
+
+
 class RunningLaws:
     """The biped's laws (see the module doc) as a runner controller."""
 
@@ -71,6 +132,7 @@ class RunningLaws:
         self.nq = model.nq
         ix = model.index
         self.pitch = ix["pitch"]
+        self.base = model.trans                  # (base_x, base_z): the hip's position
         self.j = {s: (ix[f"hip_{s}"], ix[f"knee_{s}"], ix[f"ankle_{s}"]) for s in SIDES}
         self.toe = {s: model._frame(f"toe_{s}", f"toe_{s}") for s in SIDES}
         d = model.params.model
@@ -97,54 +159,116 @@ class RunningLaws:
     def energy(self, q, v, stance: str = "l") -> float:
         """The law's E: kinetic + gravitational energy of the whole body and the stance
         leg's spring energy [J]."""
-        T, U = self.m.energy(np.concatenate([q, v]))
-        _, k, a = self.j[stance]
-        return T + U + 0.5 * self.kB * (q[a] - self.ankle_rest) ** 2 + \
-            0.5 * self.kC * (q[k] - self.knee_rest) ** 2
+        return self._energy(_At(q, v, False), stance)
 
     def momentum_about(self, q, v, frame: int) -> float:
         """The angular momentum of the whole body about the point ``frame`` [kg m^2/s],
         positive for forward running (clockwise in the x-z plane seen from +y... i.e. the
         world y component)."""
-        m, d = self.m.model, self.m.data
-        hg = pin.computeCentroidalMomentum(m, d, q, v)
-        G = d.com[0]
-        vG = hg.linear / self.mass
-        p = self.m.point(q, frame)
-        r = (G[0] - p[0], G[2] - p[1])
-        return float(hg.angular[1] + self.mass * (r[1] * vG[0] - r[0] * vG[2]))
+        return self._momentum(_At(q, v, False), frame)
 
     def placement_target(self, q, v) -> float:
         """x_D of (6) for the leading toe: P_Pi Pi_T - K_v [m]."""
-        return self.o.P_Pi * self.momentum_about(q, v, self.toe["r"]) - self.o.Kv
+        return self._target(_At(q, v, False))
+
+    def _kinetic(self, x):
+        """(H, H v, d(H v)/dq) at ``x`` (once per state): d(H v)/dq is RNEA's dq-derivative
+        at (q, 0, v) less the gravity's."""
+        if x._kinetic is None:
+            m, d, q, v = self.m.model, self.m.data, x.q0, x.v0
+            H = self.m.mass_matrix(q)
+            dHv = pin.computeRNEADerivatives(m, d, q, np.zeros(self.nq), v)[0].copy()
+            dHv -= pin.computeGeneralizedGravityDerivatives(m, d, q)
+            x._kinetic = (H, H @ v, dHv)
+        return x._kinetic
+
+    def _energy(self, x, stance):
+        T, U = self.m.energy(np.concatenate([x.q0, x.v0]))
+        if x.grad:     # dT/dq = 1/2 v^T dH/dq v = 1/2 (d(H v)/dq)^T v, dU/dq = g, dT/dv = H v
+            _, Hv, dHv = self._kinetic(x)
+            g = pin.computeGeneralizedGravity(self.m.model, self.m.data, x.q0)
+            T = _Dual(T, np.concatenate([0.5 * dHv.T @ x.v0 + g, Hv]))
+        _, k, a = self.j[stance]
+        q = x.q
+        return T + U + 0.5 * self.kB * (q[a] - self.ankle_rest) ** 2 + \
+            0.5 * self.kC * (q[k] - self.knee_rest) ** 2
+
+    def _momentum(self, x, frame):
+        q, v = x.q0, x.v0
+        if not x.grad:
+            m, d = self.m.model, self.m.data
+            hg = pin.computeCentroidalMomentum(m, d, q, v)
+            G = d.com[0]
+            vG = hg.linear / self.mass
+            p = self.m.point(q, frame)
+            r = (G[0] - p[0], G[2] - p[1])
+            return float(hg.angular[1] + self.mass * (r[1] * vG[0] - r[0] * vG[2]))
+        # Pi = -xi^T H v, xi = (p_z - z_hip, x_hip - p_x, 1 on pitch): the rotation about p
+        H, Hv, dHv = self._kinetic(x)
+        p = self.m.point(q, frame)
+        J = self.m.point_jacobian(q, frame)
+        bx, bz = self.base
+        xi = np.zeros(self.nq)
+        xi[bx], xi[bz], xi[self.pitch] = p[1] - q[bz], q[bx] - p[0], 1.0
+        dxi_bx, dxi_bz = J[1].copy(), -J[0]
+        dxi_bx[bz] -= 1.0
+        dxi_bz[bx] += 1.0
+        dq = -(xi @ dHv + Hv[bx] * dxi_bx + Hv[bz] * dxi_bz)
+        return _Dual(-xi @ Hv, np.concatenate([dq, -(H @ xi)]))
+
+    def _target(self, x):
+        return self.o.P_Pi * self._momentum(x, self.toe["r"]) - self.o.Kv
+
+    def _placement(self, x, s):
+        """(x_T, x_T', x_G, x_G') of the toe of leg ``s`` and the CoM."""
+        m, d, q, v = self.m.model, self.m.data, x.q0, x.v0
+        if not x.grad:
+            G = pin.centerOfMass(m, d, q, v)
+            vG = d.vcom[0]
+            T = self.m.point(q, self.toe[s])
+            dT = self.m.point_jacobian(q, self.toe[s]) @ v
+            return T[0], dT[0], G[0], vG[0]
+        # m x_G' = (H v)[base_x]: the CoM's Jacobian row is H[base_x] / m
+        H, Hv, dHv = self._kinetic(x)
+        bx, z = self.base[0], np.zeros(self.nq)
+        G = pin.centerOfMass(m, d, q)[0]
+        # the toe's world velocity R v_L: d/dq = R (dv_L/dq - v_L x J_w), J_w LOCAL
+        f = self.toe[s]
+        pin.computeForwardKinematicsDerivatives(m, d, q, v, z)
+        dvL_dq, JL = pin.getFrameVelocityDerivatives(m, d, f, pin.LOCAL)
+        pin.updateFramePlacement(m, d, f)
+        R = d.oMf[f].rotation
+        vL = pin.getFrameVelocity(m, d, f, pin.LOCAL).linear
+        J = R[0] @ JL[:3]
+        dJv = R[0] @ (dvL_dq[:3] - pin.skew(vL) @ JL[3:])
+        return (_Dual(d.oMf[f].translation[0], np.concatenate([J, z])),
+                _Dual(J @ v, np.concatenate([dJv, J])),
+                _Dual(G, np.concatenate([H[bx], z]) / self.mass),
+                _Dual(Hv[bx] / self.mass, np.concatenate([dHv[bx], H[bx]]) / self.mass))
 
     # ------------------------------------------------------------------ laws
-    def _swing(self, tau, q, v, s):
+    def _swing(self, tau, x, s):
         h, k, a = self.j[s]
-        o = self.o
+        o, q, v = self.o, x.q, x.v
         beta = q[self.pitch] + q[h]          # the thigh's angle from the vertical
         dbeta = v[self.pitch] + v[h]
         tau[h] = -o.swing_Kp * (beta - self.thigh_ref) - o.swing_Kd * dbeta
         tau[k] = -self.kC * (q[k] - self.knee_swing) - o.DC * v[k]
         tau[a] = -self.kB * (q[a] - self.ankle_swing) - o.DB * v[a]
 
-    def _leading(self, tau, q, v, s):
+    def _leading(self, tau, x, s):
         h, k, a = self.j[s]
-        o = self.o
+        o, q, v = self.o, x.q, x.v
         tau[k] = -self.kC * (q[k] - self.knee_rest) - o.DC * v[k]
         tau[a] = -self.kB * (q[a] - self.ankle_rest) - o.DB * v[a]
-        m, d = self.m.model, self.m.data
-        G = pin.centerOfMass(m, d, q, v)
-        vG = d.vcom[0]
-        T = self.m.point(q, self.toe[s])
-        dT = self.m.point_jacobian(q, self.toe[s]) @ v
-        xD = self.placement_target(q, v)
-        tau[h] = -(o.P * (T[0] - (G[0] + xD)) + o.D * (dT[0] - vG[0]))
+        T, dT, G, dG = self._placement(x, s)
+        xD = self._target(x)
+        tau[h] = -(o.P * (T - (G + xD)) + o.D * (dT - dG))
 
-    def _stance(self, tau, q, v, s, signs):
+    def _stance(self, tau, x, s, signs):
         h, k, a = self.j[s]
-        o = self.o
-        c = -o.PE * (self.energy(q, v, s) - o.E0)
+        o, q, v = self.o, x.q, x.v
+        c = -o.PE * (self._energy(x, s) - o.E0)
         if signs is None:        # the rate law: sgn(q') replaced by q' / (1 rad/s)
             fa, fk = v[a], v[k]
         else:
@@ -152,24 +276,37 @@ class RunningLaws:
         tau[k] = -self.kC * (q[k] - self.knee_rest) + c * fk
         tau[a] = -self.kB * (q[a] - self.ankle_rest) + c * fa
 
-    def torques(self, q, v, mode) -> np.ndarray:
-        tau = np.zeros(self.nq)
+    def _laws(self, x, mode) -> list:
+        """The torques at ``x`` in ``mode``: floats, or _Dual numbers (0.0 for none)."""
+        tau = [0.0] * self.nq
+        o, q, v = self.o, x.q, x.v
         if mode.phase == "flight":
-            self._leading(tau, q, v, "r")
-            self._swing(tau, q, v, "l")
+            self._leading(tau, x, "r")
+            self._swing(tau, x, "l")
             if self.flight_trailing_hip == "damp":
                 h = self.j["l"][0]
-                tau[h] = -self.o.swing_Kd * v[h]
+                tau[h] = -o.swing_Kd * v[h]
             return tau
         s = self.side_of[mode.contact]
         w = "r" if s == "l" else "l"
-        self._swing(tau, q, v, w)
-        self._stance(tau, q, v, s, mode.state)
-        o = self.o
+        self._swing(tau, x, w)
+        self._stance(tau, x, s, mode.state)
         h = self.j[s][0]
         tau[h] = o.torso_Kp * (q[self.pitch] - self.pitch_ref) + o.torso_Kd * v[self.pitch] \
-            - tau[self.j[w][0]]
+            - getattr(o, "swing_compensation", 1.0) * tau[self.j[w][0]]
         return tau
+
+    def torques(self, q, v, mode) -> np.ndarray:
+        return np.array(self._laws(_At(q, v, False), mode), dtype=float)
+
+    def torques_jacobian(self, q, v, mode) -> np.ndarray:
+        """d torques / d(q, v) (nq x 2 nq), analytic: :meth:`torques`' laws on _Dual
+        numbers (the module doc)."""
+        J = np.zeros((self.nq, 2 * self.nq))
+        for i, t in enumerate(self._laws(_At(q, v, True), mode)):
+            if isinstance(t, _Dual):
+                J[i] = t.grad
+        return J
 
     # ------------------------------------------------------------------ the sign pair
     def enter(self, q, v, phase, contact):
