@@ -298,8 +298,9 @@ def find_gait(params: RobotParams | WalkerSystem, guess, *, tol: float = 1e-10,
               steps: int = 1) -> WalkerOrbitResult:
     """Newton shooting from ``guess`` (a pre-strike state, 2 nq numbers, or the unknowns);
     ``steps``: the return map's steps (2: a period-two gait)."""
-    from .indicators import step_record
+    from .indicators import indicator_function
     prob = orbit_problem(params, steps)
+    step_record = indicator_function(prob.params.model.indicators, prob.params.source)
     g = np.asarray(guess, dtype=float)
     u0 = prob.unknowns_of(g) if g.size == prob.system.state_dim else g
     sol = newton_solve(prob.residual, u0, jacobian=prob.jacobian, scale=prob.scale, tol=tol,

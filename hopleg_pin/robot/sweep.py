@@ -24,7 +24,7 @@ from ..analysis import (MAX_EXTRA, MAX_JUMPS, ArclengthPoint, ArclengthStatus, B
                         grid_values, locate_bifurcations, pseudo_arclength, stopped_short)
 from ..config import get_path, replace_path
 from .description import RobotParams
-from .indicators import step_record
+from .indicators import indicator_function
 from .orbit import WalkerOrbitProblem, nontrivial_of, orbit_problem, section_multipliers
 
 __all__ = ["GaitBranch", "GaitPoint", "GaitSweep", "sweep_gait"]
@@ -53,7 +53,8 @@ class GaitBranch(SectionBranch):
     def point_info(self, prob, u, M, DP, run) -> PointInfo:
         nontrivial = nontrivial_of(section_multipliers(DP))
         x0 = prob.state_of(u)
-        rec = step_record(prob.system, run, prob.system.reset(x0))
+        record = indicator_function(prob.params.model.indicators, prob.params.source)
+        rec = record(prob.system, run, prob.system.reset(x0))
         return PointInfo(tuple(complex(z) for z in nontrivial),
                          tuple(e.name for e in run.events), (x0, rec),
                          tuple(float(e.t) for e in run.events))
