@@ -163,3 +163,60 @@ def test_energy_law_pumps_toward_E0():
         springs = -c.kB * (q[a] - c.ankle_rest) * v[a] - c.kC * (q[k] - c.knee_rest) * v[k]
         power = tau[a] * v[a] + tau[k] * v[k] - springs
         assert np.sign(power) == np.sign(E0 - E)
+
+
+# ------------------------------------------------------------------------------ the orbit
+@pytest.fixture(scope="module")
+def run_orbit():
+    from hopleg_pin.robot.start import start_gait
+    st = start_gait(robot_params(MALE, "run"), check_fd=True)
+    assert st.converged and st.kind == "cache"
+    return st.orbit
+
+
+@pytest.mark.slow
+def test_golden_running_orbit_is_stable_forward_and_its_monodromy_matches_fd(run_orbit):
+    o = run_orbit
+    s = o.step
+    assert s["period"] == pytest.approx(0.4979664449, rel=1e-7)
+    assert s["mean_velocity"] == pytest.approx(3.59806, rel=1e-5)
+    assert o.spectral_radius == pytest.approx(0.723932, abs=1e-5)
+    assert o.stable and s["mean_velocity"] > 0
+    assert o.fd_multiplier_max_abs_diff < 1e-5
+
+
+@pytest.mark.slow
+def test_the_two_steps_of_a_stride_are_mirror_images(run_orbit):
+    """From the orbit, two steps in the start's joint names: the right leg's second step is
+    the left leg's first, the torso's the same (the relabelling undone by the simulation,
+    not assumed)."""
+    s = system_for(robot_params(MALE, "run"))
+    sim = simulate_steps(s, 2, s.reset(run_orbit.touchdown_state), sample_dt=0.01)
+    assert [r["stance_leg"] for r in sim.steps] == ["left", "right"]
+    X = sim.physical_x(s)
+    n, ix = s.nq, s.body.index
+    t1 = sim.steps[0]["t_strike"]
+    first = sim.step_of == 0
+    second = sim.step_of == 1
+    k = min(first.sum(), second.sum()) - 2
+    A, B = X[first][:k], X[second][:k]
+    assert sim.t[second][0] - t1 == pytest.approx(sim.t[first][0], abs=1e-9)
+    for side, other in (("l", "r"), ("r", "l")):
+        for j in ("hip", "knee", "ankle"):
+            assert B[:, ix[f"{j}_{other}"]] == pytest.approx(A[:, ix[f"{j}_{side}"]], abs=1e-6)
+    assert B[:, ix["pitch"]] == pytest.approx(A[:, ix["pitch"]], abs=1e-6)
+    assert B[:, n + ix["base_x"]] == pytest.approx(A[:, n + ix["base_x"]], abs=1e-6)
+
+
+@pytest.mark.slow
+def test_simulate_cli_reports_each_step_and_its_stance_leg(tmp_path):
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-m", "hopleg_pin.cli", "simulate", "--config",
+                        str(MALE), "--case", "run", "--hops", "3", "--json"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    hops = json.loads(r.stdout)["hops"]
+    assert [h["stance_leg"] for h in hops] == ["left", "right", "left"]
+    for h in hops:
+        assert h["period"] == pytest.approx(0.4979664449, rel=1e-6)
