@@ -193,6 +193,8 @@ def _split(path: str, key: str, p: Any = None) -> list[str]:
         raise ParameterError(f"{key}: not a dotted parameter path; allowed: {tables}")
     if parts[0] in ("cases", "source"):
         raise ParameterError(f"{key}: cannot be set; allowed: {tables}")
+    # another spelling of a table (a robot's controller options as the leg's control.*)
+    parts[0] = getattr(p, "PATH_ALIASES", {}).get(parts[0], parts[0])
     return parts
 
 

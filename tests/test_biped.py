@@ -220,3 +220,11 @@ def test_simulate_cli_reports_each_step_and_its_stance_leg(tmp_path):
     assert [h["stance_leg"] for h in hops] == ["left", "right", "left"]
     for h in hops:
         assert h["period"] == pytest.approx(0.4979664449, rel=1e-6)
+
+
+def test_the_legs_spelling_of_a_gain_reaches_the_controller_options():
+    from hopleg_pin.config import get_path
+    p = robot_params(MALE, "run", {"control.Kv": 0.35})
+    assert get_path(p, "controller.Kv") == 0.35 == get_path(p, "control.Kv")
+    with pytest.raises(InputError, match="control.nope"):
+        robot_params(MALE, None, {"control.nope": 1.0})

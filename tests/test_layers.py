@@ -2,7 +2,7 @@
 
     generic core  analysis, hybrid/engine.py, ground.py, config.py, robot/, errors.py,
                   files.py, jsonable.py: any robot of a TOML [model] table
-    the leg       leg/: the paper's leg, one instance of the core
+    the leg       leg/: the paper's leg, one instance of the core (biped/: the running biped, another)
     its studies   studies/: the leg's orbits, sweeps, maps, tuning
     front ends    cli/, viz/, plots/, api.py
 """
@@ -72,8 +72,8 @@ def test_analysis_knows_nothing_of_the_leg():
 #: the generic layers, as paths below hopleg_pin/ (a folder: every module in it)
 GENERIC = ("analysis", "hybrid/engine.py", "hybrid/__init__.py", "ground.py", "config.py",
            "robot", "errors.py", "files.py", "jsonable.py")
-#: what sits above the generic layers: the leg, its studies and the front ends
-ABOVE_GENERIC = ("leg", "studies", "cli", "viz", "plots", "api")
+#: what sits above the generic layers: the leg, the biped, their studies and the front ends
+ABOVE_GENERIC = ("leg", "biped", "studies", "cli", "viz", "plots", "api")
 #: what sits above the leg
 ABOVE_LEG = ("studies", "cli", "viz", "plots", "api")
 
@@ -125,7 +125,7 @@ def test_importing_the_generic_layers_loads_no_module_of_the_leg():
 
 def test_the_leg_imports_nothing_of_its_studies_or_the_front_ends():
     offenders = []
-    for path in _modules("leg"):
+    for path in _modules("leg", "biped"):
         bad = sorted(n for n in _imports(path) if _in(n, ABOVE_LEG))
         if bad:
             offenders.append(f"{path.relative_to(PKG)}: {bad}")

@@ -44,7 +44,7 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Mapping
+from typing import Any, ClassVar, Mapping
 
 from ..errors import InputError
 from ..config import Ground, ParameterError, _build_optional, _parse_cases, replace_path
@@ -148,6 +148,10 @@ class RobotParams:
         default_factory=lambda: MappingProxyType({}), metadata=dict(doc="named cases", unit="-"))
     source: str = _m("file the description was read from", default="<dict>")
     case_name: str = _m("the named case these parameters are ('' for none)", default="")
+
+    #: ``control.NAME`` (the leg's spelling of a gain, e.g. ``--param control.Kv``) is the
+    #: controller option ``controller.NAME``
+    PATH_ALIASES: ClassVar[Mapping[str, str]] = MappingProxyType({"control": "controller"})
 
     def case(self, name: str) -> "RobotParams":
         if name not in self.cases:
