@@ -23,7 +23,8 @@ from hopleg_pin.robot.runner import RunnerMode
 from hopleg_pin.robot.simulate import start_state
 from hopleg_pin.robot.walker import _fd
 
-BIPED = Path(__file__).resolve().parents[1] / "hopleg_pin" / "data" / "biped_deleva1996_male.toml"
+DATA = Path(__file__).resolve().parents[1] / "hopleg_pin" / "data"
+BIPED = DATA / "biped_deleva1996_male.toml"
 RTOL = 1e-6
 SIGNS = [(sa, sk) for sa in (-1, 1) for sk in (-1, 1)]
 VARIANTS = {
@@ -106,3 +107,15 @@ def test_the_runners_mode_jacobians_match_central_differences(biped):
             f, A = biped.mode_rhs_and_jacobian(x, mode)
             np.testing.assert_array_equal(f, biped.mode_rhs(x, mode))
             assert_jacobian_close(A, biped.mode_jacobian_fd(x, mode))
+
+
+def test_massive_base_sliders_are_refused(tmp_path):
+    """The momentum's gradient rotates every body but the base's sliders: a description that
+    gives them mass is one error, not a silently wrong Jacobian."""
+    from hopleg_pin.robot.description import RobotError
+    text = BIPED.read_text().replace('table = "deleva1996_male.toml"',
+                                     f'table = "{DATA / "deleva1996_male.toml"}"')
+    path = tmp_path / "biped.toml"
+    path.write_text(text + "\n[model.mass]\nslider_x = 1.0\n")
+    with pytest.raises(RobotError, match="sliders carry mass"):
+        system_for(robot_params(path))

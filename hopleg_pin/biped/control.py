@@ -39,8 +39,9 @@ is written once, on numbers that are either floats (:meth:`RunningLaws.torques`)
 :class:`_Dual` numbers carrying their gradient. The nonlinear signals give their gradients
 from Pinocchio (d(H v)/dq by RNEA derivatives, the toe's velocity derivatives in LOCAL
 rotated to the world); the angular momentum about the toe is written as ``-xi(q)^T H v``, xi
-the generalized velocity of a rigid rotation of the whole body about the toe (the base
-translations and the pitch: the base's slider links are massless).
+the generalized velocity of a rigid rotation of the whole body about the toe (on the base
+translations and the pitch; exact as the base's slider links are massless, which the
+constructor checks), and the CoM's x' as ``(H v)[base_x] / m``.
 """
 
 from __future__ import annotations
@@ -108,7 +109,8 @@ class _At:
     :class:`_Dual` coordinates (unit gradients); ``q0``, ``v0`` the arrays."""
 
     def __init__(self, q, v, grad: bool):
-        self.q0, self.v0, self.grad = np.asarray(q, dtype=float), np.asarray(v, dtype=float), grad
+        self.q0, self.v0 = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        self.grad = grad
         self.q, self.v = self.q0, self.v0
         self._kinetic = None
         if grad:
@@ -133,6 +135,12 @@ class RunningLaws:
         ix = model.index
         self.pitch = ix["pitch"]
         self.base = model.trans                  # (base_x, base_z): the hip's position
+        m = model.model
+        self._pitch_joint = m.getJointId("pitch")
+        if any(m.inertias[m.getJointId(b)].mass > 0.0 for b in model.params.model.translation):
+            # the rigid rotation xi of _momentum moves every body but the base's sliders
+            raise RobotError(f"{src}: model.mass: the base's sliders carry mass; allowed: "
+                             f"massless sliders (the running laws' Jacobian assumes them)")
         self.j = {s: (ix[f"hip_{s}"], ix[f"knee_{s}"], ix[f"ankle_{s}"]) for s in SIDES}
         self.toe = {s: model._frame(f"toe_{s}", f"toe_{s}") for s in SIDES}
         d = model.params.model
@@ -204,12 +212,14 @@ class RunningLaws:
             r = (G[0] - p[0], G[2] - p[1])
             return float(hg.angular[1] + self.mass * (r[1] * vG[0] - r[0] * vG[2]))
         # Pi = -xi^T H v, xi = (p_z - z_hip, x_hip - p_x, 1 on pitch): the rotation about p
+        # (the hip, the pitch joint, moves with base_x and base_z alone)
         H, Hv, dHv = self._kinetic(x)
         p = self.m.point(q, frame)
+        hip = self.m.data.oMi[self._pitch_joint].translation.copy()
         J = self.m.point_jacobian(q, frame)
         bx, bz = self.base
         xi = np.zeros(self.nq)
-        xi[bx], xi[bz], xi[self.pitch] = p[1] - q[bz], q[bx] - p[0], 1.0
+        xi[bx], xi[bz], xi[self.pitch] = p[1] - hip[2], hip[0] - p[0], 1.0
         dxi_bx, dxi_bz = J[1].copy(), -J[0]
         dxi_bx[bz] -= 1.0
         dxi_bz[bx] += 1.0
