@@ -244,3 +244,92 @@ def test_cli_bad_input_is_one_line(extra, msg, tmp_path, capsys):
     line = _one_line_error(capsys.readouterr().err)
     assert rc == 2 and msg in line
     assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------------- human meshes
+BIPED = ROOT / "hopleg_pin" / "data" / "biped_deleva1996_male.toml"
+
+
+def _visuals(urdf_text: str, link: str):
+    import xml.etree.ElementTree as ET
+
+    el = next(e for e in ET.fromstring(urdf_text).findall("link") if e.get("name") == link)
+    out = []
+    for v in el.findall("visual"):
+        o, m = v.find("origin"), v.find("geometry/mesh")
+        xyz = np.array([float(x) for x in o.get("xyz").split()])
+        R = pin.rpy.rpyToMatrix(*[float(x) for x in o.get("rpy").split()])
+        out.append((Path(m.get("filename")).name, xyz, R,
+                    np.array([float(x) for x in m.get("scale").split()])))
+    return out
+
+
+def test_biped_human_meshes_land_on_its_joints_and_toes():
+    """Each limb's mesh, placed and scaled by model.meshes, has its part's proximal anchor
+    on the link's joint and its distal anchor on the next joint (the toe for a foot): the
+    points of human.urdf's model mapped through the written URDF's visual origins."""
+    from hopleg_pin.robot.orbit import system_for
+    from hopleg_pin.viz.human import PARTS
+    from hopleg_pin.viz.model import human_mesh_dir
+    from hopleg_pin.viz.robot import visual_urdf
+
+    if human_mesh_dir() is None:
+        pytest.skip("example-robot-data's human meshes are not installed")
+    body = system_for(load_robot(BIPED)).body
+    text, mapping = visual_urdf(body)
+    assert set(mapping) == {"torso", *(f"{s}_{k}" for s in ("thigh", "shank", "foot")
+                                       for k in "lr")}
+    m = body.model
+    d = m.createData()
+    pin.framesForwardKinematics(m, d, pin.neutral(m))
+
+    def in_link(link, frame):
+        return np.array(d.oMf[m.getFrameId(link)].actInv(
+            d.oMf[m.getFrameId(frame)].translation))
+
+    factors = []
+    for s in "lr":
+        for link, part, distal in ((f"thigh_{s}", "thigh", f"shank_{s}"),
+                                   (f"shank_{s}", "shank", f"foot_{s}"),
+                                   (f"foot_{s}", "foot", f"toe_{s}")):
+            spec = PARTS[part]
+            name, xyz, R, scale = _visuals(text, link)[0]
+            piece = spec.pieces[0]
+            assert name == piece.file
+            f = scale[0] / piece.scale[0]
+            assert scale == pytest.approx(f * np.array(piece.scale), rel=1e-9)
+            o = np.array(piece.origin)
+            proximal = xyz + f * R @ (np.zeros(3) - o)
+            far = xyz + f * R @ (np.array(spec.distal) - o)
+            assert proximal == pytest.approx(np.zeros(3), abs=1e-9), link
+            assert far[[0, 2]] == pytest.approx(in_link(link, distal)[[0, 2]], abs=1e-9), link
+            if spec.sets_scale:
+                factors.append(f)
+    # the torso has no distal joint: the subject's scale, the mean of the limbs' factors
+    name, xyz, R, scale = _visuals(text, "torso")[0]
+    piece = PARTS["upper_body"].pieces[0]
+    assert scale[0] / piece.scale[0] == pytest.approx(np.mean(factors), rel=1e-9)
+    assert len(_visuals(text, "torso")) == len(PARTS["upper_body"].pieces)
+    # without meshes: the generated URDF's own boxes
+    assert visual_urdf(body, meshes=False) == (body.urdf_text, {})
+
+
+def test_biped_meshes_bad_part_is_one_clear_error():
+    import dataclasses
+
+    from hopleg_pin.errors import InputError
+    from hopleg_pin.robot.orbit import system_for
+    from hopleg_pin.viz.model import human_mesh_dir
+    from hopleg_pin.viz.robot import visual_urdf
+
+    if human_mesh_dir() is None:
+        pytest.skip("example-robot-data's human meshes are not installed")
+    p = load_robot(BIPED)
+    bad = dataclasses.replace(p, model=dataclasses.replace(
+        p.model, meshes={**p.model.meshes, "thigh_l": "wing"}))
+    with pytest.raises(InputError, match=r"model\.meshes\.thigh_l: got .*'wing'.*allowed"):
+        visual_urdf(system_for(bad).body)
+    gone = dataclasses.replace(p, model=dataclasses.replace(
+        p.model, meshes={"thigh_x": "thigh"}))
+    with pytest.raises(InputError, match=r"model\.meshes\.thigh_x: no link 'thigh_x'"):
+        visual_urdf(system_for(gone).body)

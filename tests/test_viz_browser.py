@@ -270,3 +270,60 @@ def test_rimless_wheel_html_shows_every_spoke(walkers):
     # nothing between the spokes' tips: the background shows beyond the rim
     beyond = _pixel(scene, k, P["hub"] + np.array([0.0, 0.75]))
     assert not _any(_window(img, beyond, 3), BLUE)
+
+
+# ---------------------------------------------------------------------- the running biped
+SKIN_TORSO = lambda r, g, b: (r > 150) & (r - b > 35) & (g > 0.72 * r)           # noqa: E731
+LEFT_LEG = BLUE                                   # the generated URDF's colours
+RIGHT_LEG = lambda r, g, b: (r > 120) & (r - b > 60) & (g < 0.68 * r)          # noqa: E731
+
+
+@pytest.fixture(scope="module")
+def runner(tmp_path_factory):
+    """`hopleg view --config biped_deleva1996_male.toml --case run --html`'s page (one step
+    from the periodic gait) and a screenshot at the frame where the knees are farthest
+    apart (the swing leg ahead)."""
+    from pathlib import Path
+
+    from hopleg_pin.robot.description import load_robot
+    from hopleg_pin.viz.model import human_mesh_dir
+    from hopleg_pin.viz.robot import export_robot_html, simulate_for_view
+
+    if human_mesh_dir() is None:
+        pytest.skip("example-robot-data's human meshes are not installed")
+    root = Path(__file__).resolve().parents[1]
+    d = tmp_path_factory.mktemp("runner")
+    run = simulate_for_view(load_robot(root / "hopleg_pin" / "data" /
+                                       "biped_deleva1996_male.toml").case("run"), 1)
+    path, scene = export_robot_html(run.system, run.sim, d / "runner.html", follow=False,
+                                    return_scene=True)
+    apart = [abs(float(np.diff([P["knee_point_l"][0], P["knee_point_r"][0]])[0]))
+             for P in (_frame_points(scene, k, ("knee_point_l", "knee_point_r"))
+                       for k in range(len(scene.frames)))]
+    k = int(np.argmax(apart))
+    t = float(scene.frames.t[k])
+    img = _img(screenshot(f"{path}#t={t}&nogui", d / "runner.png", width=W, height=H))
+    return path, scene, k, img
+
+
+def test_runner_html_draws_human_meshes_on_both_legs_and_the_torso(runner):
+    path, scene, k, img = runner
+    assert external_references(path.read_text()) == []
+    assert img.std() > 10
+    names = [f"{p}_{s}" for p in ("knee_point", "ankle_point") for s in "lr"]
+    P = _frame_points(scene, k, ["hip", "torso_com", *names])
+    assert abs(P["knee_point_l"][0] - P["knee_point_r"][0]) > 0.25     # the legs apart
+    # each leg's thigh and shank in its colour (left blue, right orange): the meshes lie
+    # on the segments the dynamics moves, the legs keep their colours through the relabel
+    for s, colour in (("l", LEFT_LEG), ("r", RIGHT_LEG)):
+        for a, b_ in (("hip", f"knee_point_{s}"), (f"knee_point_{s}", f"ankle_point_{s}")):
+            uv = _pixel(scene, k, P[a] + 0.6 * (P[b_] - P[a]))
+            assert _any(_window(img, uv, 4), colour), f"no {s} leg between {a} and {b_}"
+    # the torso's skin-coloured mesh over its CoM and half way on to the head
+    up = P["torso_com"] - P["hip"]
+    for s in (1.0, 1.6):
+        uv = _pixel(scene, k, P["hip"] + s * up)
+        assert _any(_window(img, uv, 4), SKIN_TORSO), f"no torso at {s} x the CoM height"
+    # and nothing skin-coloured a torso's height ahead of it: the background shows there
+    ahead = _pixel(scene, k, P["torso_com"] + np.array([0.6, 0.0]))
+    assert not _any(_window(img, ahead, 4), SKIN_TORSO)

@@ -252,12 +252,12 @@ def _robot_main(args, out, err) -> int:
     from .common import set_overrides
 
     for opt, given in (("--trajectory", args.trajectory is not None),
-                       ("--urdf", args.urdf is not None), ("--no-meshes", args.no_meshes)):
+                       ("--urdf", args.urdf is not None)):
         if given:
             raise _UsageError(f"{opt}: not for a robot description ({args.config} has a "
                               f"[model] table; its URDF is model.urdf); allowed with it: "
-                              f"--hops, --orbit, --from-rest, --case, --set and the viewer "
-                              f"options")
+                              f"--hops, --orbit, --from-rest, --case, --set, --no-meshes and "
+                              f"the viewer options")
     steps = (3 if args.orbit else 10) if args.hops is None else args.hops
     if args.html is not None:
         out_file(args.html, "--html", "walker.html")
@@ -266,6 +266,10 @@ def _robot_main(args, out, err) -> int:
         p = p.case(args.case)
     p = replace_paths(p, set_overrides(args.set))
     name = p.model.name
+    if not args.no_meshes:           # a wrong model.meshes fails before the gait search
+        from ..robot.orbit import system_for
+        from ..viz.robot import visual_urdf
+        visual_urdf(system_for(p).body)
     vis = server = None
     try:
         if args.html is None:        # fail fast, before the gait search
@@ -287,11 +291,11 @@ def _robot_main(args, out, err) -> int:
         if args.html is not None:
             path = export_robot_html(run.system, sim, args.html, speed=args.speed,
                                      fps=args.fps or 60.0, loop=True, title=title,
-                                     follow=not args.no_follow)
+                                     follow=not args.no_follow, meshes=not args.no_meshes)
             return _wrote(path, out)
         player = play_robot(run.system, sim, viewer=vis, speed=args.speed,
                             fps=args.fps or 30.0, loop=args.loop, wait=not args.no_wait,
-                            follow=not args.no_follow, out=out)
+                            follow=not args.no_follow, out=out, meshes=not args.no_meshes)
         return _played(player, out)
     finally:
         if vis is not None:

@@ -35,7 +35,8 @@ def params_digest(p: RobotParams) -> str:
              limits=dataclasses.asdict(p.limits),
              controller=dataclasses.asdict(p.controller) if p.controller is not None
              else None)
-    d["model"].pop("orbits", None)
+    for key in ("orbits", "meshes"):       # where orbits are stored and how they are drawn
+        d["model"].pop(key, None)
     return hashlib.sha256(json.dumps(jsonable(d), sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -117,6 +117,9 @@ class RobotDescription:
     contact_labels: tuple[tuple[str, str], ...] = _m(
         "a name for each contact frame (e.g. toe_l = \"left\"): the physical stance contact "
         "of each simulated step is reported under it as stance_leg", default=())
+    meshes: Any = _m("links drawn with example-robot-data's human meshes by hopleg view: a "
+                     "table of link = part or { part, to, from, rgba } (hopleg_pin.viz.human; "
+                     "checked when drawn)", default=None)
 
 
 @dataclass(frozen=True)
@@ -325,6 +328,15 @@ def _labels(table: Any, src: str) -> tuple[tuple[str, str], ...]:
     return tuple(table.items())
 
 
+def _meshes(table: Any, src: str) -> dict | None:
+    if table is None:
+        return None
+    if not isinstance(table, Mapping):
+        raise RobotError(f"{src}: model.meshes: got {table!r}; allowed: a table of link = "
+                         f"part (e.g. thigh_l = \"thigh\")")
+    return dict(table)
+
+
 def _count(v: Any, key: str, src: str) -> int:
     if isinstance(v, bool) or not isinstance(v, int) or v < 1:
         raise RobotError(f"{src}: {key}: got {v!r}; allowed: a whole number >= 1")
@@ -368,6 +380,7 @@ def robot_from_dict(data: Mapping, source: str) -> RobotParams:
         start=_start(m.get("start", {}), source),
         start_steps=_count(m.get("start_steps", 30), "model.start_steps", source),
         orbits=m.get("orbits", ""), contact_labels=_labels(m.get("contact_labels"), source),
+        meshes=_meshes(m.get("meshes"), source),
         **dict(zip(("mass", "mass_links"), _mass(m.get("mass"), source))))
     for key in ("controller", "section", "indicators", "orbits"):
         if not isinstance(getattr(desc, key), str):

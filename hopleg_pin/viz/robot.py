@@ -70,6 +70,8 @@ class RobotFrames:
     stance_xz: np.ndarray      # (K, 2) the stance contact in frame k
     strikes: list              # (t, (x, z)) of each strike
     ended: str = ""            # the status of a run whose last step did not end in a strike
+    phase: np.ndarray | None = None   # a runner's 'flight' / 'stance' in frame k
+    legs: tuple = ()           # each step's physical stance leg (the contact_labels' name)
 
     def __len__(self) -> int:
         return len(self.t)
@@ -97,16 +99,27 @@ def robot_frames(system, sim, fps: float = 60.0, speed: float = 1.0) -> RobotFra
     strikes_t = np.array([float(s["t_strike"]) for s in sim.steps])
     # each sample's step: the strikes at or before it (a sample at a strike is post-strike)
     labels = np.searchsorted(strikes_t, t, side="right")
+    # the samples in physical names (the simulation undoes its relabelling), so each leg
+    # keeps its identity and colour; the pre-strike states below are undone here
+    Q = sim.physical_x(system)[:, :n] if sim.step_of is not None else np.array(
+        [_unrelabel(body, X[i, :n], int(labels[i])) for i in range(len(t))]).reshape(-1, n)
+    phases = [getattr(m, "phase", "") for m in sim.modes] if len(sim.modes) == len(t) else \
+        [""] * len(t)
     if len(sim.pre_strike):
+        pre = np.array(sim.pre_strike)
         t = np.concatenate([t, strikes_t])
-        X = np.vstack([X, np.array(sim.pre_strike)])
+        X = np.vstack([X, pre])
+        Q = np.vstack([Q, [_unrelabel(body, pre[j, :n], j) for j in range(len(pre))]])
+        # a runner's strike is a touchdown: the state before it is in flight
+        phases += ["flight" if phases and any(phases) else ""] * len(pre)
         labels = np.concatenate([labels, np.arange(len(strikes_t))])
         order = np.lexsort((labels, t))         # at a strike: the pre-strike sample first
-        t, X, labels = t[order], X[order], labels[order]
+        t, X, Q, labels = t[order], X[order], Q[order], labels[order]
+        phases = [phases[i] for i in order]
     if len(t) == 0:
         raise InputError("view: the simulation has no samples to draw (it ended at once: "
                          f"{sim.status.value} {sim.message})")
-    q = np.array([_unrelabel(body, X[i, :n], int(labels[i])) for i in range(len(t))])
+    q = Q
     tau, ts = frame_times(t, speed, fps)
     qs = np.column_stack([np.interp(ts, t, q[:, i]) for i in range(n)])
     step = np.searchsorted(strikes_t, ts, side="right")
@@ -120,11 +133,37 @@ def robot_frames(system, sim, fps: float = 60.0, speed: float = 1.0) -> RobotFra
     stance_pts = np.array(stance_pts)
     stance_xz = stance_pts[np.minimum(step, len(stance_pts) - 1)]
     ended = "" if sim.status.value == "completed" else sim.status.value
+    phase = None
+    if any(phases):        # the latest sample at or before each frame (post-event at one)
+        idx = np.clip(np.searchsorted(t, ts, side="right") - 1, 0, len(t) - 1)
+        phase = np.array(phases)[idx].astype(str)
+    legs = tuple(str(r.get("stance_leg", "")) for r in sim.steps)
     return RobotFrames(tau, ts, qs, step, float(fps), float(speed), len(sim.steps),
-                       stance_xz, strikes, ended)
+                       stance_xz, strikes, ended, phase, legs)
 
 
 # ---------------------------------------------------------------------- geometry
+def _local_box(geom_obj):
+    """(lo, hi): the visual's bounding box in its own frame (m), or None if unknown."""
+    import coal
+
+    g = geom_obj.geometry
+    if isinstance(g, (coal.Cylinder, coal.Capsule)):
+        r = g.radius
+        h = g.halfLength + (g.radius if isinstance(g, coal.Capsule) else 0.0)
+        return np.array([-r, -r, -h]), np.array([r, r, h])
+    if isinstance(g, coal.Box):
+        return -np.asarray(g.halfSide), np.asarray(g.halfSide)
+    if isinstance(g, coal.Sphere):
+        return np.full(3, -g.radius), np.full(3, g.radius)
+    try:       # meshes: Pinocchio loads them scaled; their box is computed on demand
+        g.computeLocalAABB()
+        box = g.aabb_local
+        return np.asarray(box.min_), np.asarray(box.max_)
+    except Exception:  # pragma: no cover - a geometry without a bounding box
+        return None
+
+
 def _covered(geom_obj, point: np.ndarray, tol: float = 1e-3) -> bool:
     """Whether ``point`` (in the joint's frame) lies in the visual ``geom_obj``."""
     import coal
@@ -135,19 +174,20 @@ def _covered(geom_obj, point: np.ndarray, tol: float = 1e-3) -> bool:
         extra = g.radius if isinstance(g, coal.Capsule) else 0.0
         return abs(p[2]) <= g.halfLength + extra + tol and math.hypot(p[0], p[1]) <= \
             g.radius + tol
-    if isinstance(g, coal.Box):
-        return bool(np.all(np.abs(p) <= np.asarray(g.halfSide) + tol))
     if isinstance(g, coal.Sphere):
         return float(np.linalg.norm(p)) <= g.radius + tol
-    try:       # meshes and the rest: their local bounding box, if known
-        box = g.aabb_local
-        lo, hi = np.asarray(box.min_), np.asarray(box.max_)
-        if hasattr(geom_obj, "meshScale"):
-            s = np.asarray(geom_obj.meshScale)
-            lo, hi = np.minimum(lo * s, hi * s), np.maximum(lo * s, hi * s)
-        return bool(np.all(p >= lo - tol) and np.all(p <= hi + tol))
-    except Exception:  # pragma: no cover - a geometry without a bounding box
-        return False
+    box = _local_box(geom_obj)      # boxes, meshes and the rest: their bounding box
+    return box is not None and bool(np.all(p >= box[0] - tol) and np.all(p <= box[1] + tol))
+
+
+def _corners(geom_obj) -> np.ndarray:
+    """The 8 corners of the visual's bounding box in its own frame (none if unknown)."""
+    box = _local_box(geom_obj)
+    if box is None:
+        return np.zeros((0, 3))
+    lo, hi = box
+    return np.array([[(lo, hi)[i][0], (lo, hi)[j][1], (lo, hi)[k][2]]
+                     for i in (0, 1) for j in (0, 1) for k in (0, 1)])
 
 
 def _material_names(urdf_text: str) -> set[str]:
@@ -160,9 +200,26 @@ def _material_names(urdf_text: str) -> set[str]:
     return out
 
 
-def robot_geometry(body, *, segment_radius: float = 0.01):
+def visual_urdf(body, *, meshes: bool = True) -> tuple[str, dict]:
+    """The URDF text the robot is drawn from and the links drawn with human meshes
+    (:mod:`.human`: the description's mapping; none with ``meshes=False`` or where
+    example-robot-data is not installed)."""
+    from .human import human_urdf, mesh_map
+    from .model import human_mesh_dir
+
+    path = Path(body.params.urdf_path)
+    text = body.urdf_text if body.urdf_text is not None else path.read_text(encoding="utf-8")
+    mapping = mesh_map(body.params) if meshes else {}
+    mesh_dir = human_mesh_dir() if mapping else None
+    if not mapping or mesh_dir is None:
+        return text, {}
+    return human_urdf(text, body.model, mapping, mesh_dir, body.params.source), mapping
+
+
+def robot_geometry(body, *, segment_radius: float = 0.01, meshes: bool = True):
     """The visual ``GeometryModel`` of a :class:`~hopleg_pin.robot.model.RigidModel`: the
-    URDF's visuals, thin cylinders to the leaf frames no visual covers, colours by joint
+    URDF's visuals (the human meshes on the links the description maps to them, unless
+    ``meshes=False``), thin cylinders to the leaf frames no visual covers, colours by joint
     where the URDF names none (see the module doc). Returns (geometry model, names of the
     added segments)."""
     import coal
@@ -170,11 +227,12 @@ def robot_geometry(body, *, segment_radius: float = 0.01):
 
     model = body.model
     path = Path(body.params.urdf_path)
+    text, meshed = visual_urdf(body, meshes=meshes)
     try:
-        if body.urdf_text is not None:      # a generator's URDF, or one with masses set
-            gm = pin.buildGeomFromUrdfString(model, body.urdf_text, pin.GeometryType.VISUAL,
+        if meshed or body.urdf_text is not None:   # a text: generated, or meshes set
+            gm = pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL,
                                              package_dirs=[str(path.parent)])
-        else:
+        else:       # the file itself: its relative mesh paths resolve from its folder
             gm = pin.buildGeomFromUrdf(model, str(path), pin.GeometryType.VISUAL,
                                        package_dirs=[str(path.parent)])
     except (RuntimeError, ValueError) as e:
@@ -183,9 +241,12 @@ def robot_geometry(body, *, segment_radius: float = 0.01):
                          f"allowed: URDF visuals Pinocchio can read (box, cylinder, "
                          f"sphere, mesh files next to the URDF)") from None
     parents = {f.parentFrame for f in model.frames}
+    # a meshed link's frames (toe, ankle points) lie on its meshes: no bars for them
+    skip = {model.frames[model.getFrameId(link)].parentJoint for link in meshed}
     segments = []
     for i, f in enumerate(model.frames):
-        if f.type != pin.FrameType.BODY or f.parentJoint == 0 or i in parents:
+        if f.type != pin.FrameType.BODY or f.parentJoint == 0 or i in parents or \
+                f.parentJoint in skip:
             continue
         own = [g for g in gm.geometryObjects if g.parentFrame == i]
         p = np.array(f.placement.translation)
@@ -200,8 +261,7 @@ def robot_geometry(body, *, segment_radius: float = 0.01):
             name, f.parentJoint, i, pin.SE3(R, 0.5 * p),
             coal.Cylinder(segment_radius, length)))
         segments.append(name)
-    explicit = _material_names(body.urdf_text if body.urdf_text is not None else
-                               path.read_text(encoding="utf-8"))
+    explicit = _material_names(text)
     joints = sorted({g.parentJoint for g in gm.geometryObjects})
     for g in gm.geometryObjects:
         if g.name not in explicit:
@@ -223,7 +283,7 @@ class RobotScene:
     ``camera``, ``project``), so the leg's player and exporter play it."""
 
     def __init__(self, vis, system, frames: RobotFrames, *, follow: bool = True,
-                 root: str = ROOT,
+                 root: str = ROOT, meshes: bool = True,
                  background: tuple | None = ((0.96, 0.96, 0.97), (0.80, 0.83, 0.87))):
         from .static import import_meshcat
 
@@ -235,7 +295,7 @@ class RobotScene:
         self.body = system.body
         self.frames = frames
         self.root = root
-        self.visual_model, self.segments = robot_geometry(self.body)
+        self.visual_model, self.segments = robot_geometry(self.body, meshes=meshes)
         self.viz = MeshcatVisualizer(self.body.model, None, self.visual_model)
         self.viz.initViewer(viewer=vis)
         self.viz.loadViewerModel(rootNodeName=f"{root}/robot")
@@ -265,11 +325,38 @@ class RobotScene:
             xz = np.array([d.oMf[i].translation[[0, 2]] for i in range(1, m.nframes)])
             h = xz[:, 1] - xz[:, 0] * tan          # height above the ground, vertically
             lo, hi = min(lo, float(h.min())), max(hi, float(h.max()))
+        g_lo, g_hi, y_min = self._extent()
+        lo, hi = min(lo, g_lo), max(hi, g_hi)
+        # the markers in front of everything drawn (a torso mesh would hide the CoM)
+        self.y_front = min(_Y_FRONT, y_min - 0.04)
+        self.y_stance = min(_Y_STANCE, y_min - 0.02)
         z_lo, z_hi = min(-0.15, lo - 0.1), max(hi, 0.5) + 0.15
         self.camera = framing_camera(z_lo, z_hi, 1.25)
         x = self.com[:, 0]
         self.cam_x = camera_x(x, follow, fr.speed, fr.fps)
         self.x_range = (float(np.min(x)) - 3.0, float(np.max(x)) + 3.0)
+
+    def _extent(self) -> tuple[float, float, float]:
+        """(lowest, highest) height above the ground of the drawn geometry's bounding
+        boxes over the run (every few frames), and its nearest depth y to the camera."""
+        import pinocchio as pin
+
+        m, d = self.body.model, self.body.data
+        gm = self.visual_model
+        gd = gm.createData()
+        corners = [_corners(g) for g in gm.geometryObjects]
+        tan = math.tan(self.slope)
+        lo, hi, y_min = 0.0, 0.0, 0.0
+        for q in self.frames.q[::max(1, len(self.frames) // 120)]:
+            pin.forwardKinematics(m, d, q)
+            pin.updateGeometryPlacements(m, d, gm, gd)
+            for oMg, c in zip(gd.oMg, corners):
+                if len(c):
+                    w = c @ np.asarray(oMg.rotation).T + np.asarray(oMg.translation)
+                    h = w[:, 2] - w[:, 0] * tan
+                    lo, hi = min(lo, float(h.min())), max(hi, float(h.max()))
+                    y_min = min(y_min, float(w[:, 1].min()))
+        return lo, hi, y_min
 
     # ------------------------------------------------------------------ static scene
     def _build_static(self) -> None:
@@ -298,7 +385,7 @@ class RobotScene:
             disc = vis[f"{root}/events/strike{i:03d}"]
             disc.set_object(mg.Cylinder(0.006, 0.045),
                             mg.MeshLambertMaterial(color=STRIKE_RGB))
-            disc.set_transform(_translation(p[0], _Y_FRONT, p[1] + 0.003) @ tilt
+            disc.set_transform(_translation(p[0], self.y_front, p[1] + 0.003) @ tilt
                                @ _rot_x(math.pi / 2))
         self._shown.clear()
 
@@ -310,11 +397,11 @@ class RobotScene:
 
     def com_transform(self, k: int) -> np.ndarray:
         x, z = self.com[k]
-        return _translation(x, _Y_FRONT - 0.02, z)
+        return _translation(x, self.y_front - 0.02, z)
 
     def stance_transform(self, k: int) -> np.ndarray:
         x, z = self.frames.stance_xz[k]
-        return _translation(x, _Y_STANCE, z)
+        return _translation(x, self.y_stance, z)
 
     def camera_target(self, k: int) -> np.ndarray:
         x = self.cam_x[k]
@@ -430,7 +517,7 @@ def simulate_for_view(params, steps: int, *, orbit: bool = False, from_start: bo
 
 def export_robot_html(system, sim, path, *, speed: float = 1.0, fps: float = 60.0,
                       loop: bool = True, title: str | None = None, follow: bool = True,
-                      return_scene: bool = False):
+                      meshes: bool = True, return_scene: bool = False):
     """Write ONE self-contained HTML file playing the walker's run ``sim`` (a
     :class:`~hopleg_pin.robot.simulate.RobotSimulation` of ``system``), as
     :func:`~hopleg_pin.viz.player.export_html` does for the leg. Returns the path (and the
@@ -439,7 +526,8 @@ def export_robot_html(system, sim, path, *, speed: float = 1.0, fps: float = 60.
 
     frames = robot_frames(system, sim, fps=fps, speed=speed)
     title = title or f"hopleg: {system.params.model.name}"
-    scene = write_scene_html(lambda vis: RobotScene(vis, system, frames, follow=follow),
+    scene = write_scene_html(lambda vis: RobotScene(vis, system, frames, follow=follow,
+                                                    meshes=meshes),
                              path, loop=loop, title=title,
                              overlay=lambda sc: {"legend": LEGEND,
                                                  "phases": sc.overlay_phases()})
@@ -450,13 +538,15 @@ def export_robot_html(system, sim, path, *, speed: float = 1.0, fps: float = 60.
 def play_robot(system, sim, viewer=None, *, speed: float = 1.0, fps: float = 30.0,
                loop: bool = False, max_loops: int | None = None, wait: bool | None = None,
                wait_timeout: float | None = None, follow: bool = True,
-               zmq_url: str | None = None, port: int | None = None, out=None):
+               zmq_url: str | None = None, port: int | None = None, out=None,
+               meshes: bool = True):
     """Play the walker's run ``sim`` in a live Meshcat viewer, as
     :func:`~hopleg_pin.viz.player.play` does for the leg. Returns the
     :class:`~hopleg_pin.viz.player.Player`."""
     from .player import play_scene
 
     frames = robot_frames(system, sim, fps=fps, speed=speed)
-    return play_scene(lambda vis: RobotScene(vis, system, frames, follow=follow), viewer,
+    return play_scene(lambda vis: RobotScene(vis, system, frames, follow=follow,
+                                             meshes=meshes), viewer,
                       loop=loop, max_loops=max_loops, wait=wait, wait_timeout=wait_timeout,
                       zmq_url=zmq_url, port=port, out=out)
