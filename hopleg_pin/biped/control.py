@@ -56,6 +56,8 @@ from .body import SIDES, load_body, rest_angles
 
 __all__ = ["RunningLaws", "GAINS"]
 
+_ROWS = [0, 2]     # world x and z
+
 #: the gains of the [controller] table: name -> unit
 GAINS = {"E0": "J", "PE": "N m/J", "P": "N m/m", "D": "N m s/m", "P_Pi": "m/(kg m^2/s)",
          "Kv": "m", "DB": "N m s/rad", "DC": "N m s/rad", "torso_Kp": "N m/rad",
@@ -87,11 +89,13 @@ class _Dual:
     def __neg__(self):
         return _Dual(-self.val, -self.grad)
 
-    def __sub__(self, o):
-        return self + (-o)
+    def __sub__(self, o):          # a - b is a + (-b) exactly, in one operation
+        if isinstance(o, _Dual):
+            return _Dual(self.val - o.val, self.grad - o.grad)
+        return _Dual(self.val - o, self.grad)
 
     def __rsub__(self, o):
-        return (-self) + o
+        return _Dual(o - self.val, -self.grad)
 
     def __mul__(self, o):
         if isinstance(o, _Dual):
@@ -104,8 +108,36 @@ class _Dual:
         return _Dual(self.val ** p, p * self.val ** (p - 1) * self.grad)
 
 
+#: the unit gradients of 2 nq coordinates, by nq (read-only: the _Dual numbers share rows)
+_UNITS: dict = {}
+
+
+def _units(n: int) -> np.ndarray:
+    e = _UNITS.get(n)
+    if e is None:
+        e = _UNITS[n] = np.eye(2 * n)
+        e.flags.writeable = False
+    return e
+
+
+class _Coordinates:
+    """The coordinates x[i] as :class:`_Dual` numbers with unit gradients, each made when
+    a law reads it (a law reads a few of the 2 nq)."""
+
+    __slots__ = ("x", "rows")
+
+    def __init__(self, x, rows):
+        self.x, self.rows = x, rows
+
+    def __getitem__(self, i):
+        return _Dual(self.x[i], self.rows[i])
+
+    def __len__(self):
+        return len(self.x)
+
+
 class _At:
-    """A state as the laws read it: ``q``, ``v`` the arrays, or with ``grad`` lists of
+    """A state as the laws read it: ``q``, ``v`` the arrays, or with ``grad`` sequences of
     :class:`_Dual` coordinates (unit gradients); ``q0``, ``v0`` the arrays."""
 
     def __init__(self, q, v, grad: bool):
@@ -113,11 +145,12 @@ class _At:
         self.grad = grad
         self.q, self.v = self.q0, self.v0
         self._kinetic = None
+        self._toe = {}                 # frame -> its kinematics with gradients (_toe)
         if grad:
             n = len(q)
-            e = np.eye(2 * n)
-            self.q = [_Dual(q[i], e[i]) for i in range(n)]
-            self.v = [_Dual(v[i], e[n + i]) for i in range(n)]
+            e = _units(n)
+            self.q = _Coordinates(self.q0, e[:n])
+            self.v = _Coordinates(self.v0, e[n:])
 
 
 class RunningLaws:
@@ -190,6 +223,25 @@ class RunningLaws:
             x._kinetic = (H, H @ v, dHv)
         return x._kinetic
 
+    def _point_kinematics(self, x, f):
+        """(p, J, dJv_x, hip) at ``x`` (once per state and frame): the world (x, z) of the
+        frame ``f`` and its Jacobian (2 x nq), the x row of d(J v)/dq and the hip's (x, z),
+        from one forward-kinematics-derivatives pass: the world velocity is R v_L, so
+        J = R J_L and d(R v_L)/dq = R (dv_L/dq - v_L x J_w) with J_L, J_w LOCAL."""
+        k = x._toe.get(f)
+        if k is None:
+            m, d = self.m.model, self.m.data
+            pin.computeForwardKinematicsDerivatives(m, d, x.q0, x.v0, np.zeros(self.nq))
+            dvL_dq, JL = pin.getFrameVelocityDerivatives(m, d, f, pin.LOCAL)
+            pin.updateFramePlacement(m, d, f)
+            R = d.oMf[f].rotation
+            vL = pin.getFrameVelocity(m, d, f, pin.LOCAL).linear
+            J = R.dot(JL[:3])[_ROWS]
+            dJv = R[0] @ (dvL_dq[:3] - pin.skew(vL) @ JL[3:])
+            k = x._toe[f] = (d.oMf[f].translation[_ROWS], J, dJv,
+                             d.oMi[self._pitch_joint].translation[_ROWS])
+        return k
+
     def _energy(self, x, stance):
         T, U = self.m.energy(np.concatenate([x.q0, x.v0]))
         if x.grad:     # dT/dq = 1/2 v^T dH/dq v = 1/2 (d(H v)/dq)^T v, dU/dq = g, dT/dv = H v
@@ -214,12 +266,10 @@ class RunningLaws:
         # Pi = -xi^T H v, xi = (p_z - z_hip, x_hip - p_x, 1 on pitch): the rotation about p
         # (the hip, the pitch joint, moves with base_x and base_z alone)
         H, Hv, dHv = self._kinetic(x)
-        p = self.m.point(q, frame)
-        hip = self.m.data.oMi[self._pitch_joint].translation.copy()
-        J = self.m.point_jacobian(q, frame)
+        p, J, _, hip = self._point_kinematics(x, frame)
         bx, bz = self.base
         xi = np.zeros(self.nq)
-        xi[bx], xi[bz], xi[self.pitch] = p[1] - hip[2], hip[0] - p[0], 1.0
+        xi[bx], xi[bz], xi[self.pitch] = p[1] - hip[1], hip[0] - p[0], 1.0
         dxi_bx, dxi_bz = J[1].copy(), -J[0]
         dxi_bx[bz] -= 1.0
         dxi_bz[bx] += 1.0
@@ -242,16 +292,9 @@ class RunningLaws:
         H, Hv, dHv = self._kinetic(x)
         bx, z = self.base[0], np.zeros(self.nq)
         G = pin.centerOfMass(m, d, q)[0]
-        # the toe's world velocity R v_L: d/dq = R (dv_L/dq - v_L x J_w), J_w LOCAL
-        f = self.toe[s]
-        pin.computeForwardKinematicsDerivatives(m, d, q, v, z)
-        dvL_dq, JL = pin.getFrameVelocityDerivatives(m, d, f, pin.LOCAL)
-        pin.updateFramePlacement(m, d, f)
-        R = d.oMf[f].rotation
-        vL = pin.getFrameVelocity(m, d, f, pin.LOCAL).linear
-        J = R[0] @ JL[:3]
-        dJv = R[0] @ (dvL_dq[:3] - pin.skew(vL) @ JL[3:])
-        return (_Dual(d.oMf[f].translation[0], np.concatenate([J, z])),
+        p, Jp, dJv, _ = self._point_kinematics(x, self.toe[s])
+        J = Jp[0]
+        return (_Dual(p[0], np.concatenate([J, z])),
                 _Dual(J @ v, np.concatenate([dJv, J])),
                 _Dual(G, np.concatenate([H[bx], z]) / self.mass),
                 _Dual(Hv[bx] / self.mass, np.concatenate([dHv[bx], H[bx]]) / self.mass))

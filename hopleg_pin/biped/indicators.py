@@ -52,19 +52,22 @@ def step_record(system, run, x_plus) -> dict:
     pitches, ankle_h, swing_h, fz = [], [], [], []
     pull = 0.0
     t_touch = run.arcs[0].t_start
+    frames = ankles + [swing_toe]
     for arc, t, X in _samples(run, 2 * n):
         stance = arc.mode[0] == "stance"
+        neg = []
         for tk, x in zip(t, X):
             q = x[:n]
             pitches.append(q[pitch])
-            ankle_h.append(min(b.height(q, f) for f in ankles))
+            h = b.heights(q, frames)         # one forward kinematics for the three points
+            ankle_h.append(min(h[:2]))
             if stance:
-                swing_h.append(b.height(q, swing_toe))
+                swing_h.append(h[2])
                 f = system.contact_force(x, arc.mode)
                 fz.append(float(f[1]))
+                if b.ground.normal @ f < 0.0:
+                    neg.append(tk)
         if stance and arc.t_start == t_touch:
-            neg = [tk for tk, x in zip(t, X) if b.ground.normal @ system.contact_force(
-                x, arc.mode) < 0.0]
             pull = max(neg) - t_touch if neg else 0.0
     ev = run.events[-1]
     T_before, _ = b.energy(ev.x_minus)

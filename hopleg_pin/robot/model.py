@@ -124,6 +124,7 @@ class RigidModel:
         self.data = m.createData()
         self.nq = m.nq
         self._lower = np.tril_indices(m.nq, -1)
+        self._diag = np.diag_indices(m.nq)
         self.joint_names = [m.names[j] for j in range(1, m.njoints)]
         self.index = {name: m.idx_qs[m.getJointId(name)] for name in self.joint_names}
         d = params.model
@@ -235,6 +236,17 @@ class RigidModel:
         p = self.point(q, frame)
         return self.ground.distance(p[0], p[1])
 
+    def heights(self, q, frames) -> list[float]:
+        """:meth:`height` of each frame, from one forward kinematics."""
+        m, d = self.model, self.data
+        pin.forwardKinematics(m, d, q)
+        out = []
+        for f in frames:
+            pin.updateFramePlacement(m, d, f)
+            p = d.oMf[f].translation
+            out.append(self.ground.distance(p[0], p[2]))
+        return out
+
     def ahead(self, q) -> float:
         """How far the strike contact is ahead of the stance contact along the ground [m]."""
         d = self.point(q, self.strike) - self.point(q, self.stance)
@@ -301,8 +313,11 @@ class RigidModel:
         fext = [pin.Force.Zero()] * m.njoints
         fext[jid] = d.oMi[jid].actInv(pin.Force(f3, _cross(oMf.translation, f3)))
         dID_dq, dID_dv, _ = pin.computeRNEADerivatives(m, d, q, v, a, fext)
-        dID_dq = dID_dq - Jl.T.dot(_cross(f3, Jw))      # + J_p^T (w_k x f)
-        dID_dv = dID_dv.copy()
+        # the KKT right-hand sides: [-dID_dq, -dID_dv, I; -dc_dq, -dc_dv, 0]
+        rhs = np.zeros((n + 2, 3 * n))
+        rhs[:n, :n] = Jl.T.dot(_cross(f3, Jw)) - dID_dq   # dID_dq + J_p^T (w_k x f), negated
+        np.negative(dID_dv, out=rhs[:n, n:2 * n])
+        rhs[:n, 2 * n:][self._diag] = 1.0
         # the contact's classical acceleration c = R (a_L + w_L x v_L) and its derivatives
         pin.computeForwardKinematicsDerivatives(m, d, q, v, a)
         v_dq, a_dq, a_dv, a_da = pin.getFrameAccelerationDerivatives(m, d, frame, pin.LOCAL)
@@ -313,12 +328,9 @@ class RigidModel:
         # rotation's term w_k x c, which is zero: c = 0 at the KKT solution
         dcL_dq = a_dq[:3] + _cross(w, v_dq[:3]) - _cross(vl, v_dq[3:])
         dcL_dv = a_dv[:3] + _cross(w, a_da[:3]) - _cross(vl, a_da[3:])
-        dc_dq = R.dot(dcL_dq)[_ROWS]
-        dc_dv = R.dot(dcL_dv)[_ROWS]
-        rhs = np.zeros((n + 2, 3 * n))
-        rhs[:n, :n], rhs[:n, n:2 * n] = -dID_dq, -dID_dv
-        rhs[:n, 2 * n:] = np.eye(n)
-        rhs[n:, :n], rhs[n:, n:2 * n] = -dc_dq, -dc_dv
+        rhs[n:, :n] = -R.dot(dcL_dq)[_ROWS]
+        rhs[n:, n:2 * n] = -R.dot(dcL_dv)[_ROWS]
+        # numpy's solve (scipy's LAPACK threads a many-column solve, slow on a busy machine)
         sol = np.linalg.solve(K, rhs)
         da, df = sol[:n], -sol[n:]
         return (a, f, da[:, :n], da[:, n:2 * n], da[:, 2 * n:], df[:, :n], df[:, n:2 * n],

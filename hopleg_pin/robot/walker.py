@@ -181,11 +181,20 @@ def _checked_jacobian(J, n: int, source) -> np.ndarray:
     return J
 
 
+#: [[0, I], [0, 0]] of each n: the first block row of every field's Jacobian (read-only)
+_TOP: dict = {}
+
+
 def _field_jacobian(n: int, da_dq, da_dv, da_dtau, dtau_dx) -> np.ndarray:
     """d [v, a] / dx (2n x 2n) of a(q, v, tau(x))."""
-    A = np.zeros((2 * n, 2 * n))
-    A[:n, n:] = np.eye(n)
-    A[n:] = da_dtau @ dtau_dx
+    top = _TOP.get(n)
+    if top is None:
+        top = _TOP[n] = np.zeros((n, 2 * n))
+        top[:, n:] = np.eye(n)
+        top.flags.writeable = False
+    A = np.empty((2 * n, 2 * n))
+    A[:n] = top
+    np.matmul(da_dtau, dtau_dx, out=A[n:])
     A[n:, :n] += da_dq
     A[n:, n:] += da_dv
     return A
