@@ -22,8 +22,9 @@ __all__ = ["add_common", "params_from_args", "set_overrides", "write_atomic", "j
 def add_common(sp: argparse.ArgumentParser, case: bool = True, json: bool = True) -> None:
     sp.add_argument("--config", metavar="F",
                     help="parameter TOML file (default: the paper's); orbit, simulate, sweep, "
-                         "view and plot trajectory also take a robot description (a TOML "
-                         "file with a [model] table, docs/robots.md)")
+                         "map, tune, view and plot trajectory/stride/robot_map also take a "
+                         "robot description (a TOML file with a [model] table, "
+                         "docs/robots.md)")
     if case:
         sp.add_argument("--case", metavar="NAME", help="named case of the config (A, B, C)")
     sp.add_argument("--set", action="append", metavar="PATH=VALUE",
@@ -73,7 +74,8 @@ def params_from_args(args) -> Params:
         # the commands that take a robot dispatch before they get here
         raise CliError(f"--config: {config!r} describes a robot ([model] table); this command "
                        f"takes the leg's parameter files only; allowed with a robot: orbit, "
-                       f"simulate, sweep, map, tune, view, plot trajectory (docs/robots.md)")
+                       f"simulate, sweep, map, tune, view, plot trajectory/stride/robot_map "
+                       f"(docs/robots.md)")
     p = load_params(config)
     case = getattr(args, "case", None)
     if case:

@@ -14,17 +14,20 @@ __all__ = ["add_parser", "run"]
 SHIPPED_STUDIES = Path(__file__).resolve().parents[2] / "docs" / "studies"
 
 NAMES = ("fig4", "fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "slope", "slip", "heel",
-         "trajectory", "tune_history", "tune_pareto", "all")
+         "trajectory", "stride", "robot_map", "tune_history", "tune_pareto", "all")
 #: figures of a hopleg tune run (--from its --out directory or a copy of its result.json)
 TUNE = ("tune_history", "tune_pareto")
+#: figures of a robot description (--config ROBOT.toml): its stride, its stored map
+ROBOT = ("stride", "robot_map")
 
 
 def add_parser(sub) -> None:
     sp = sub.add_parser(
         "plot", help="the paper's figures (fig4 ... fig10), those beyond the paper (slope, "
-                     "slip, heel), all of them (all), a simulation over time (trajectory) or "
-                     "a tune run (tune_history, tune_pareto): PNG, SVG, the CSV drawn from, "
-                     "a JSON of the parameters",
+                     "slip, heel), all of them (all), a simulation over time (trajectory), a "
+                     "robot's stride or stored map (stride, robot_map) or a tune run "
+                     "(tune_history, tune_pareto): PNG, SVG, the CSV drawn from, a JSON of "
+                     "the parameters",
         description="Figs. 4-6 solve the orbits of A, B, C from the cached touchdown states "
                     "(seconds). Figs. 7-10 are drawn from stored studies: --from DIR (e.g. "
                     "the --out directories of hopleg sweep / map), by default the studies "
@@ -35,7 +38,14 @@ def add_parser(sub) -> None:
                     "slope_limit_* continuations when present), slip_cases and the orbit "
                     "records (heel_)orbit_case_{A,B,C}.json. tune_history and tune_pareto "
                     "are drawn from a hopleg tune run: --from its --out directory or a copy "
-                    "of its result.json (docs/tuning/*.json). Needs the plot extra: "
+                    "of its result.json (docs/tuning/*.json). stride (--config ROBOT.toml "
+                    "[--case NAME]) solves a robot's periodic gait as hopleg orbit does and "
+                    "draws one stride (two steps) as Fig. 4 draws the leg: stick figures, "
+                    "contact and CoM paths, touchdowns, lift-offs, the vertical ground force "
+                    "in body weights. robot_map (--from the --out directory of hopleg map "
+                    "--config ROBOT.toml) draws a robot's map as Fig. 8: stable, unstable "
+                    "and no-orbit cells, the spectral radius, speed contours. Needs the plot "
+                    "extra: "
                     "pip install -e '.[plot]'.")
     sp.add_argument("name", choices=NAMES, metavar="NAME",
                     help=f"one of {', '.join(NAMES)}")
@@ -46,6 +56,7 @@ def add_parser(sub) -> None:
                          "e0_sweep_case_A, e0_sweep_case_B, map_E0_Kv as NAME.csv + NAME.json "
                          "or NAME/ stores; an orbit.json there is used for Figs. 5-6); "
                          "trajectory: a trajectory file or directory of hopleg simulate --out; "
+                         "robot_map: the --out directory of hopleg map --config ROBOT.toml; "
                          "tune_history, tune_pareto: the --out directory of hopleg tune or "
                          "its result.json")
     sp.add_argument("--compute", action="store_true",
@@ -70,6 +81,12 @@ def run(args) -> int:
         require_matplotlib()
     except MissingExtra as e:
         raise CliError(str(e)) from None
+    if args.name == "robot_map" and not args.source:
+        raise CliError("robot_map: needs --from: the --out directory of hopleg map --config "
+                       "ROBOT.toml")
+    if args.name == "stride" and not args.config:
+        raise CliError("stride: needs --config ROBOT.toml (a robot description: a TOML file "
+                       "with a [model] table)")
     if args.name in TUNE and not args.source:
         raise CliError(f"{args.name}: needs --from: the --out directory of hopleg tune or its "
                        f"result.json (e.g. docs/tuning/cmske_ratio_A.json)")
@@ -79,21 +96,25 @@ def run(args) -> int:
         raise CliError(f"--from: {str(source)!r} does not exist; allowed: a directory of "
                        f"stored studies (e.g. docs/studies) or, for trajectory, a file of "
                        f"hopleg simulate --out")
-    if args.name != "trajectory":
+    if args.name not in ("trajectory", *ROBOT):
         for opt, val in (("--config", args.config), ("--case", args.case),
                          ("--set", args.set)):
             if val:
-                raise CliError(f"{opt}: applies to 'hopleg plot trajectory' only; the figures "
-                               f"use the paper's parameters (cases A, B, C) or those the "
-                               f"stored study echoes")
+                raise CliError(f"{opt}: applies to 'hopleg plot trajectory', stride and "
+                               f"robot_map only; the figures use the paper's parameters "
+                               f"(cases A, B, C) or those the stored study echoes")
+    if args.name == "stride" and source is not None:
+        raise CliError("--from: stride solves the gait of --config; drop --from")
     if args.levels is not None and args.name not in ("fig10", "all"):
         raise CliError(f"--levels: applies to fig10 (and all) only, not {args.name}")
     if args.name in TUNE and (args.compute or args.store):
         raise CliError(f"{args.name}: drawn from a tune run (--from DIR); --compute and "
                        f"--store apply to the paper's figures")
+    if args.name in ROBOT and (args.compute or args.store):
+        raise CliError(f"{args.name}: --compute and --store apply to the paper's figures")
     if args.compute and source is not None:
         raise CliError("--compute: computes the studies; drop --from DIR to use it")
-    if source is None and not args.compute and args.name not in ("trajectory", *TUNE) \
+    if source is None and not args.compute and args.name not in ("trajectory", *TUNE, *ROBOT) \
             and SHIPPED_STUDIES.is_dir():
         source = SHIPPED_STUDIES
         say(f"plot: drawing from the shipped studies in {source} (--compute to compute "
@@ -107,6 +128,12 @@ def run(args) -> int:
             files = [getattr(fig_tune, args.name)(out, run_, svg=svg)]
         elif args.name == "trajectory":
             files = [_trajectory(args, out, source, svg)]
+        elif args.name == "stride":
+            files = [_stride(args, out, svg)]
+        elif args.name == "robot_map":
+            from ..plots.robot_map import load_robot_map, robot_map_figure
+            m = load_robot_map(source, config=args.config, case=args.case)
+            files = [robot_map_figure(out, m, svg=svg)]
         elif args.name == "all":
             files = make_all(out, source=source, store=store, svg=svg, levels=args.levels,
                              progress=say)
@@ -126,6 +153,17 @@ def run(args) -> int:
             print(f"{f.name}: wrote {', '.join(p.name for p in f.paths())} in {out}"
                   f"   (from {f.source})")
     return 0
+
+
+def _stride(args, out: Path, svg: bool):
+    from . import robot
+    if not robot.is_robot(args):
+        raise CliError(f"--config: {args.config!r} is not a robot description (no [model] "
+                       f"table); allowed: a robot description, e.g. "
+                       f"hopleg_pin/data/biped_deleva1996_male.toml")
+    from ..plots.robot_stride import stride_figure
+    say("plot: the periodic gait, then one stride (two steps)")
+    return stride_figure(out, robot.robot_params(args), svg=svg, progress=say)
 
 
 def _trajectory(args, out: Path, source: Path | None, svg: bool):

@@ -26,7 +26,8 @@ from ..robot.api import robot_params
 from .parallel import CallTask, SerialRunner, run_tasks
 from .sweep import ranges_where
 
-__all__ = ["GaitMap", "gait_map", "render_gait_map", "check_map_dir"]
+__all__ = ["GaitMap", "gait_map", "render_gait_map", "check_map_dir", "load_gait_map",
+           "spine_grid_points"]
 
 
 def _column(config, case, overrides, x_path, x, y_path, y_range, state) -> dict:
@@ -112,6 +113,46 @@ def _store(path: Path, identity: dict, result: dict) -> None:
     write_atomic(path, json.dumps(dict(map=identity, result=result)))
 
 
+def spine_grid_points(spine: dict) -> list[dict]:
+    """The spine's orbits on the x grid, one per grid value (a folded spine has two
+    sheets: the first), ascending: column i of the map starts from the i-th."""
+    seen, pts = set(), []
+    for q in spine["points"]:
+        if q["kind"] not in ("grid", "start"):
+            continue
+        key = round(q["value"], 9)
+        if key not in seen:
+            seen.add(key)
+            pts.append(q)
+    return sorted(pts, key=lambda q: q["value"])
+
+
+def load_gait_map(path: Path) -> tuple[GaitMap, dict]:
+    """The map stored in ``path`` by :func:`gait_map` (``spine.json`` and the
+    ``col_NNN.json`` it has: an interrupted map gives the columns it finished) and its
+    identity (config, case, overrides, x/y paths and ranges)."""
+    path = Path(path)
+    f = path / "spine.json"
+    try:
+        rec = json.loads(f.read_text())
+        ident, spine = rec["map"], rec["result"]
+        if ident.get("kind") != "gait_map":
+            raise KeyError("map.kind")
+    except OSError:
+        raise InputError(f"--from: {str(path)!r} holds no spine.json; allowed: the --out "
+                         f"directory of hopleg map --config ROBOT.toml") from None
+    except (ValueError, KeyError, TypeError, AttributeError) as e:
+        raise InputError(f"--from: {str(f)!r} is not a robot map's spine ({type(e).__name__}: "
+                         f"{e}); allowed: the --out directory of hopleg map --config "
+                         f"ROBOT.toml") from None
+    cols = []
+    for i, q in enumerate(spine_grid_points(spine)):
+        got = _stored(path / f"col_{i:03d}.json", ident)
+        if got is not None:
+            cols.append(dict(x=float(q["value"]), sweep=got))
+    return GaitMap(ident["x_path"], ident["y_path"], spine, tuple(cols)), ident
+
+
 def gait_map(config: str, case: str | None, overrides: Mapping[str, float] | None,
              x_path: str, x_range, y_path: str, y_range, guess, *, out: Path | None = None,
              runner=None, progress: Callable[[str], None] | None = None,
@@ -144,14 +185,7 @@ def gait_map(config: str, case: str | None, overrides: Mapping[str, float] | Non
     else:
         say(f"map: the spine from {out / 'spine.json'}")
     tick(nx)
-    on_grid = [q for q in spine["points"] if q["kind"] in ("grid", "start")]
-    seen, spine_pts = set(), []
-    for q in on_grid:                 # a grid value once (a folded spine has two sheets)
-        key = round(q["value"], 9)
-        if key not in seen:
-            seen.add(key)
-            spine_pts.append(q)
-    spine_pts.sort(key=lambda q: q["value"])
+    spine_pts = spine_grid_points(spine)
     columns: dict[int, dict] = {}
     tasks = []
     for i, q in enumerate(spine_pts):
