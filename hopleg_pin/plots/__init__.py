@@ -19,6 +19,11 @@ heel       T_c/T, t_F/t_per, v, min z_B of A, B, C with / without heel  (heel_)o
 
 The last three go beyond the paper (docs/beyond.md).
 
+A robot description's figures: ``stride`` (:mod:`.robot_stride`: one stride of its
+periodic gait drawn as Fig. 4 draws the leg) and ``robot_map`` (:mod:`.robot_map`: the store
+of ``hopleg map --config ROBOT.toml`` drawn as Fig. 8), beside ``trajectory``
+(:mod:`.robot_trajectory`).
+
 The figures of a ``hopleg tune`` run (``tune_history``: its cost history; ``tune_pareto``:
 its Pareto front) are drawn by :mod:`.fig_tune` from the run's output directory.
 
