@@ -122,6 +122,7 @@ def sweep_gait(params: RobotParams, path: str, lo: float, hi: float, step: float
     def count():
         if counts is not None:
             counts(min(done[0], len(grid)), len(grid))
+    count()                          # the bar knows its total (and ETA) from the start
     ends, bifs = {}, []
     start_pt = None
     for name, sign in (("down", -1), ("up", +1)):
