@@ -72,7 +72,11 @@ def _sign(x: float) -> int:
 
 class _Dual:
     """A number with its gradient d/d(q, v) (2 nq,): the laws' arithmetic on these gives the
-    rows of the torques' Jacobian (forward-mode differentiation of the one written law)."""
+    rows of the torques' Jacobian (forward-mode differentiation of the one written law).
+
+    ``grad`` is an array, or for the laws' linear parts (a few coordinates, a gain each) a
+    dict {coordinate: coefficient}, densified where it meets an array: the same numbers the
+    array arithmetic gives (x + 0 = x, c 0 = 0), at a fraction of its cost per operation."""
 
     __slots__ = ("val", "grad")
 
@@ -81,56 +85,94 @@ class _Dual:
 
     def __add__(self, o):
         if isinstance(o, _Dual):
-            return _Dual(self.val + o.val, self.grad + o.grad)
+            return _Dual(self.val + o.val, _add(self.grad, o.grad))
         return _Dual(self.val + o, self.grad)
 
     __radd__ = __add__
 
     def __neg__(self):
-        return _Dual(-self.val, -self.grad)
+        return _Dual(-self.val, _neg(self.grad))
 
     def __sub__(self, o):          # a - b is a + (-b) exactly, in one operation
         if isinstance(o, _Dual):
-            return _Dual(self.val - o.val, self.grad - o.grad)
+            return _Dual(self.val - o.val, _sub(self.grad, o.grad))
         return _Dual(self.val - o, self.grad)
 
     def __rsub__(self, o):
-        return _Dual(o - self.val, -self.grad)
+        return _Dual(o - self.val, _neg(self.grad))
 
     def __mul__(self, o):
         if isinstance(o, _Dual):
-            return _Dual(self.val * o.val, self.val * o.grad + o.val * self.grad)
-        return _Dual(self.val * o, o * self.grad)
+            return _Dual(self.val * o.val,
+                         _add(_scale(o.grad, self.val), _scale(self.grad, o.val)))
+        return _Dual(self.val * o, _scale(self.grad, o))
 
     __rmul__ = __mul__
 
     def __pow__(self, p: int):
-        return _Dual(self.val ** p, p * self.val ** (p - 1) * self.grad)
+        return _Dual(self.val ** p, _scale(self.grad, p * self.val ** (p - 1)))
 
 
-#: the unit gradients of 2 nq coordinates, by nq (read-only: the _Dual numbers share rows)
-_UNITS: dict = {}
+# the gradients' arithmetic, an array or a sparse dict on either side
+def _scale(g, s):
+    if type(g) is dict:
+        return {i: s * c for i, c in g.items()}
+    return s * g
 
 
-def _units(n: int) -> np.ndarray:
-    e = _UNITS.get(n)
-    if e is None:
-        e = _UNITS[n] = np.eye(2 * n)
-        e.flags.writeable = False
-    return e
+def _neg(g):
+    if type(g) is dict:
+        return {i: -c for i, c in g.items()}
+    return -g
+
+
+def _add(g, h):
+    if type(g) is dict:
+        if type(h) is dict:
+            out = dict(g)
+            for i, c in h.items():
+                out[i] = out[i] + c if i in out else c
+            return out
+        g, h = h, g
+    elif type(h) is not dict:
+        return g + h
+    out = g.copy()                 # g an array, h a dict
+    for i, c in h.items():
+        out[i] += c
+    return out
+
+
+def _sub(g, h):
+    if type(h) is dict:
+        if type(g) is dict:
+            out = dict(g)
+            for i, c in h.items():
+                out[i] = out[i] - c if i in out else -c
+            return out
+        out = g.copy()
+        for i, c in h.items():
+            out[i] -= c
+        return out
+    if type(g) is dict:            # -h + g, entry by entry g_i - h_i
+        out = -h
+        for i, c in g.items():
+            out[i] += c
+        return out
+    return g - h
 
 
 class _Coordinates:
-    """The coordinates x[i] as :class:`_Dual` numbers with unit gradients, each made when
-    a law reads it (a law reads a few of the 2 nq)."""
+    """The coordinates x[i] as :class:`_Dual` numbers with unit (sparse) gradients, each
+    made when a law reads it (a law reads a few of the 2 nq); ``offset``: the first one's
+    index in (q, v)."""
 
-    __slots__ = ("x", "rows")
+    __slots__ = ("x", "offset")
 
-    def __init__(self, x, rows):
-        self.x, self.rows = x, rows
+    def __init__(self, x, offset: int):
+        self.x, self.offset = x, offset
 
     def __getitem__(self, i):
-        return _Dual(self.x[i], self.rows[i])
+        return _Dual(self.x[i], {self.offset + i: 1.0})
 
     def __len__(self):
         return len(self.x)
@@ -147,10 +189,8 @@ class _At:
         self._kinetic = None
         self._toe = {}                 # frame -> its kinematics with gradients (_toe)
         if grad:
-            n = len(q)
-            e = _units(n)
-            self.q = _Coordinates(self.q0, e[:n])
-            self.v = _Coordinates(self.v0, e[n:])
+            self.q = _Coordinates(self.q0, 0)
+            self.v = _Coordinates(self.v0, len(q))
 
 
 class RunningLaws:
@@ -358,7 +398,11 @@ class RunningLaws:
         J = np.zeros((self.nq, 2 * self.nq))
         for i, t in enumerate(self._laws(_At(q, v, True), mode)):
             if isinstance(t, _Dual):
-                J[i] = t.grad
+                if type(t.grad) is dict:
+                    for j, c in t.grad.items():
+                        J[i, j] = c
+                else:
+                    J[i] = t.grad
         return J
 
     # ------------------------------------------------------------------ the sign pair
