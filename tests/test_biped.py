@@ -186,6 +186,23 @@ def test_golden_running_orbit_is_stable_forward_and_its_monodromy_matches_fd(run
 
 
 @pytest.mark.slow
+def test_the_strides_multipliers_are_the_squares_of_the_steps(run_orbit):
+    """The two-step return map (no relabelling assumed between its steps: the first step's
+    relabelled end is the second's start) has the step map's multipliers squared."""
+    from hopleg_pin.robot.orbit import nontrivial_of, orbit_problem, section_multipliers
+
+    prob = orbit_problem(robot_params(MALE, "run"), steps=2)
+    u = prob.unknowns_of(np.asarray(run_orbit.touchdown_state))
+    assert np.abs(prob.plain_residual(u)).max() < 1e-8          # the orbit repeats
+    stride = nontrivial_of(section_multipliers(prob.monodromy(u)[1]))
+    step = np.asarray(run_orbit.nontrivial)
+    # compared above 1e-5: a step multiplier of ~1e-7 squares below the section's zeros
+    stride, step = stride[np.abs(stride) > 1e-5], step[np.abs(step) ** 2 > 1e-5]
+    assert len(stride) == len(step) == 7
+    assert np.sort_complex(stride) == pytest.approx(np.sort_complex(step ** 2), abs=1e-6)
+
+
+@pytest.mark.slow
 def test_the_two_steps_of_a_stride_are_mirror_images(run_orbit):
     """From the orbit, two steps in the start's joint names: the right leg's second step is
     the left leg's first, the torso's the same (the relabelling undone by the simulation,

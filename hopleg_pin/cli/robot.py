@@ -53,6 +53,12 @@ def gait_summary(res, p, start) -> dict:
                                              reason=t.reason) for t in fl.trivial],
                    spectral_radius=res.spectral_radius,
                    section_multipliers=_z(res.section_multipliers))
+        if start.steps == 1 and p.model.relabel:
+            # the legs swap names each step: a stride is two steps, its map the step map
+            # applied twice, so its multipliers are the squares (tests/test_biped.py checks
+            # them against the two-step map's own)
+            out.update(stride_multipliers=_z(z * z for z in res.nontrivial),
+                       stride_spectral_radius=res.spectral_radius ** 2)
     if res.step is not None:
         out.update(res.step)
     if res.fd_multipliers is not None:
