@@ -201,6 +201,11 @@ def _split(path: str, key: str, p: Any = None) -> list[str]:
 def _step(obj: Any, name: str, key: str) -> tuple[str, dataclasses.Field]:
     """The field ``name`` of ``obj`` under the ``_deg`` convention: a field stored in
     radians is addressed as ``NAME_deg`` (its value in degrees), every other one by name."""
+    own = {f.name: f for f in dataclasses.fields(obj)} if dataclasses.is_dataclass(obj) else {}
+    if name in own and not own[name].metadata.get("deg"):
+        # a field whose own name ends in _deg holds degrees itself (a robot's controller
+        # option such as swing_knee_deg): addressed by its name
+        return name, own[name]
     deg = name.endswith("_deg")
     fname = name[:-4] if deg else name
     f = _field(obj, fname, key)

@@ -245,3 +245,13 @@ def test_the_legs_spelling_of_a_gain_reaches_the_controller_options():
     assert get_path(p, "controller.Kv") == 0.35 == get_path(p, "control.Kv")
     with pytest.raises(InputError, match="control.nope"):
         robot_params(MALE, None, {"control.nope": 1.0})
+
+
+def test_a_controller_option_named_in_degrees_is_set_by_its_own_name():
+    """swing_knee_deg is the option's own name (degrees): --set reaches it as written, and
+    the leg's _deg convention (a radian field addressed as NAME_deg) does not strip it."""
+    from hopleg_pin.config import get_path
+    p = robot_params(MALE, "run", {"controller.swing_knee_deg": -80.0})
+    assert p.controller.swing_knee_deg == -80.0 == get_path(p, "controller.swing_knee_deg")
+    with pytest.raises(InputError, match="swing_knee"):
+        robot_params(MALE, None, {"controller.swing_knee": -80.0})
