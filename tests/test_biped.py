@@ -255,3 +255,15 @@ def test_a_controller_option_named_in_degrees_is_set_by_its_own_name():
     assert p.controller.swing_knee_deg == -80.0 == get_path(p, "controller.swing_knee_deg")
     with pytest.raises(InputError, match="swing_knee"):
         robot_params(MALE, None, {"controller.swing_knee": -80.0})
+
+
+@pytest.mark.slow
+def test_the_female_runner_has_its_own_stored_stable_orbit():
+    """De Leva's female table (E0 and P_Pi scaled by the mass ratio): its stored orbit of
+    case run is a converged, stable forward running orbit of these parameters."""
+    from hopleg_pin.robot.start import start_gait
+    st = start_gait(robot_params(DATA / "biped_deleva1996_female.toml", "run"))
+    assert st.converged and st.kind == "cache"
+    o = st.orbit
+    assert o.stable and o.step["mean_velocity"] > 2.0
+    assert o.step["period"] == pytest.approx(0.6178115567, rel=1e-6)
