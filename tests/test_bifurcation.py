@@ -368,3 +368,33 @@ def test_targets_are_reported_at_exactly_the_requested_values():
     assert res.status is ArclengthStatus.COMPLETED
     on = [q.p for q in res.points if q.kind is PointKind.TARGET]
     assert len(on) == 10 and all(p in targets for p in on)
+
+
+def test_a_period_doubling_beside_an_event_change_is_located_on_its_own_side():
+    """Fixed points x = sin p of x -> mu x + (1 - mu) sin p, whose events change where x
+    crosses 0.6 (p* = asin 0.6): mu = -1/2 before, mu = -0.8 - 2 (p - p*) beyond, through
+    -1 at p* + 0.1. Just beyond the change (0.6 < x < 0.63) F fails, as a corrector does
+    next to a kink of the return map. One bracket [0.3, 0.9] holds both: the event change
+    is located first and the period doubling on its side of it, to 1e-6, classified."""
+    p_star = math.asin(0.6)
+
+    def mu(u, p):
+        return -0.5 if u[0] < 0.6 else -0.8 - 2.0 * (p - p_star)
+
+    def F(u, p):
+        if 0.6 <= u[0] < 0.63:
+            raise SimulationFailed("no orbit next to the kink")
+        m = mu(u, p)
+        return (np.array([m * u[0] + (1.0 - m) * math.sin(p) - u[0]]), np.array([[m - 1.0]]))
+
+    def hook(u, p):
+        return PointInfo((complex(mu(u, p)),), ("a",) if u[0] < 0.6 else ("b",))
+
+    mb = mu([0.9], 0.9)
+    a = BranchPoint(0.3, np.array([math.sin(0.3)]), 0.5, ("a",), 1.0, (-0.5 + 0j,))
+    b = BranchPoint(0.9, np.array([math.sin(0.9)]), abs(mb), ("b",), 1.0, (complex(mb),))
+    bifs = {x.type: x for x in locate_bifurcations([a, b], BranchSolver(F, hook=hook))}
+    pd = bifs[BifurcationType.PERIOD_DOUBLING]
+    assert pd.located and abs(pd.value - (p_star + 0.1)) < 1e-6, pd.value - p_star - 0.1
+    assert pd.bracket == (0.3, 0.9)
+    assert bifs[BifurcationType.EVENT_CHANGE].located

@@ -21,6 +21,7 @@ multipliers, its event signature and, optionally, the events' times).
 from __future__ import annotations
 
 import cmath
+import dataclasses
 import difflib
 import math
 from dataclasses import dataclass
@@ -96,6 +97,8 @@ class Bifurcation:
     u: np.ndarray | None = None      # the located point's unknowns
     evaluations: int = 0             # calls of F spent locating it
     detail: str = ""
+    u_p: float | None = None         # the parameter at u (an event change's u is its last
+    #                                  point with the first point's events)
 
     def to_dict(self) -> dict:
         d = dict(value=self.value, type=self.type.value,
@@ -204,16 +207,36 @@ def locate_bifurcations(points: Sequence[BranchPoint], solver: BranchSolver, *,
     walk = [i for i, q in enumerate(points) if q.dp_ds is not None]
     for a, b in zip(points, points[1:]):
         fa, fb = a.spectral_radius - 1.0, b.spectral_radius - 1.0
-        if fa * fb < 0.0:
-            out.append(_stability_change(solver, a, b, fa, fb, tol_p))
+        ev = None
         if a.signature and b.signature and a.signature != b.signature and (
                 event_changes == "all" or (fa < 0.0) != (fb < 0.0)):
-            out.append(_event_change(solver, a, b, tol_p))
+            ev = _event_change(solver, a, b, tol_p)
+        if fa * fb < 0.0:
+            out.append(_split_stability_change(solver, a, b, fa, fb, tol_p, ev))
+        if ev is not None:
+            out.append(ev)
     for i, j in zip(walk, walk[1:]):
         a, b = points[i], points[j]
         if a.dp_ds * b.dp_ds < 0.0:
             out.append(_branch_fold(solver, a, b, tol_p))
     return tuple(out)
+
+
+def _split_stability_change(solver, a, b, fa, fb, tol_p, ev) -> Bifurcation:
+    """The stability change between a and b; where an event change lies between them too,
+    first on the side of it where the stability changes: there the branch is smooth (one
+    event sequence), while a chord across the change meets the kink, where solves may
+    fail. The whole chord where that is not located."""
+    if ev is not None and ev.u is not None and ev.u_p is not None and ev.multipliers:
+        e = BranchPoint(ev.u_p, np.asarray(ev.u), spectral_radius(ev.multipliers),
+                        a.signature, None, tuple(ev.multipliers))
+        fe = e.spectral_radius - 1.0
+        side = (e, b, fe, fb) if fe * fb < 0.0 else (a, e, fa, fe) if fa * fe < 0.0 else None
+        if side is not None:
+            bif = _stability_change(solver, *side, tol_p)
+            if bif.located:
+                return dataclasses.replace(bif, bracket=(a.p, b.p))
+    return _stability_change(solver, a, b, fa, fb, tol_p)
 
 
 def _stability_change(solver, a, b, fa, fb, tol_p) -> Bifurcation:
@@ -398,5 +421,6 @@ def _event_change(solver, a, b, tol_p) -> Bifurcation:
     # where no orbit could be solved beyond, the last orbit with a's events marks the change
     value = 0.5 * (p_lo + p_hi) if hi_on_branch else p_lo
     return Bifurcation(BifurcationType.EVENT_CHANGE, value, mult, (a.p, b.p),
-                       ok, u=u_lo, evaluations=chord.evaluations,
+                       ok, u=u_lo, u_p=p_lo if u_lo is not None else None,
+                       evaluations=chord.evaluations,
                        detail=f"{' '.join(a.signature)} -> {' '.join(after)}")
