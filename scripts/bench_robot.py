@@ -115,14 +115,20 @@ def _categories():
 
 
 def profile(prob, u, top: int):
+    """The profile of one period: ``prob.monodromy(u)``."""
+    return profile_call(lambda: prob.monodromy(u), top)
+
+
+def profile_call(fn, top: int, categories=None) -> str:
+    """The profile of ``fn()`` in ``categories`` (default: :func:`_categories`)."""
     pr = cProfile.Profile()
     pr.enable()
-    prob.monodromy(u)
+    fn()
     pr.disable()
     st = pstats.Stats(pr)
     total = sum(v[2] for v in st.stats.values())
     lines = [f"    total (profiled) {total:8.3f} s"]
-    for label, match in _categories():
+    for label, match in (_categories() if categories is None else categories):
         # the largest matching entry: the nested ones (a mode's rhs calling the system's)
         # would count twice in a sum
         agg = sum if label.startswith("RigidModel") else max   # those do not nest

@@ -24,9 +24,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import cProfile
 import io
-import pstats
 import statistics
 import sys
 import time
@@ -35,7 +33,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 BIPED = ROOT / "hopleg_pin" / "data" / "biped_deleva1996_male.toml"
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_robot import _categories  # noqa: E402  (the same profile categories)
+from bench_robot import _categories, profile_call  # noqa: E402  (the same profile)
 
 import hopleg_pin.hybrid.engine as engine  # noqa: E402
 from hopleg_pin.cli import main as cli_main  # noqa: E402
@@ -128,32 +126,6 @@ def _extra_categories():
     ]
 
 
-def profile_call(fn, top: int) -> str:
-    pr = cProfile.Profile()
-    pr.enable()
-    fn()
-    pr.disable()
-    st = pstats.Stats(pr)
-    total = sum(v[2] for v in st.stats.values())
-    lines = [f"    total (profiled) {total:8.3f} s"]
-    for label, match in _extra_categories() + _categories():
-        agg = sum if label.startswith(("RigidModel acc", "RigidModel built")) else max
-        ct = agg([v[3] for k, v in st.stats.items() if match(k)] or [0.0])
-        nc = agg([v[1] for k, v in st.stats.items() if match(k)] or [0])
-        if nc:
-            lines.append(f"    {label:58s} {ct:8.3f} s  {100 * ct / total:5.1f} %  "
-                         f"({nc} calls)")
-    pin_tt = sum(v[2] for k, v in st.stats.items() if "/robot/model.py" in k[0])
-    lines.append(f"    {'RigidModel own time (Pinocchio calls + glue)':58s} {pin_tt:8.3f} s  "
-                 f"{100 * pin_tt / total:5.1f} %")
-    lines.append(f"    top {top} by own time:")
-    rows = sorted(st.stats.items(), key=lambda kv: -kv[1][2])[:top]
-    for (f, ln, nm), (cc, nc, tt, ct, _) in rows:
-        where = nm if f == "~" else f"{Path(f).name}:{ln}({nm})"
-        lines.append(f"      {tt:7.3f} s own {ct:7.3f} s cum {nc:8d}  {where}")
-    return "\n".join(lines)
-
-
 def timed(fn):
     w, c = time.perf_counter(), time.process_time()
     out = fn()
@@ -192,7 +164,7 @@ def main(argv=None):
     if not a.no_profile:
         for k in ("leg solve", "biped solve"):
             print(f"== profile ({k}):")
-            print(profile_call(jobs[k], a.top))
+            print(profile_call(jobs[k], a.top, _extra_categories() + _categories()))
 
 
 if __name__ == "__main__":

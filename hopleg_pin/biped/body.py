@@ -203,26 +203,29 @@ def load_body(params) -> BipedBody:
 _COLORS = {"torso": "0.75 0.75 0.8 1", "l": "0.35 0.55 0.85 1", "r": "0.85 0.45 0.35 1"}
 
 
+def _v(xyz) -> str:
+    return " ".join(f"{float(c):.12g}" for c in xyz)
+
+
 def _inertial(mass: float, xyz: tuple[float, float, float], iyy: float) -> str:
     # ixx, izz do not act in the plane; giving them iyy keeps the inertia physically valid
-    return (f'    <inertial>\n      <origin xyz="{xyz[0]:.12g} {xyz[1]:.12g} {xyz[2]:.12g}"/>\n'
+    return (f'    <inertial>\n      <origin xyz="{_v(xyz)}"/>\n'
             f'      <mass value="{mass:.12g}"/>\n'
             f'      <inertia ixx="{iyy:.12g}" ixy="0" ixz="0" iyy="{iyy:.12g}" iyz="0" '
             f'izz="{iyy:.12g}"/>\n    </inertial>\n')
 
 
 def _box(center, size, color) -> str:
-    return (f'    <visual>\n      <origin xyz="{center[0]:.12g} {center[1]:.12g} '
-            f'{center[2]:.12g}"/>\n      <geometry><box size="{size[0]:.12g} {size[1]:.12g} '
-            f'{size[2]:.12g}"/></geometry>\n      <material name="c{color.replace(" ", "_")}">'
+    return (f'    <visual>\n      <origin xyz="{_v(center)}"/>\n      <geometry><box '
+            f'size="{_v(size)}"/></geometry>\n      <material name="c{color.replace(" ", "_")}">'
             f'<color rgba="{color}"/></material>\n    </visual>\n')
 
 
 def _joint(name, kind, parent, child, xyz=(0.0, 0.0, 0.0), axis="0 -1 0") -> str:
     lim = 100.0 if kind == "prismatic" else 1.0e4
     return (f'  <joint name="{name}" type="{kind}">\n    <parent link="{parent}"/>\n'
-            f'    <child link="{child}"/>\n    <origin xyz="{xyz[0]:.12g} {xyz[1]:.12g} '
-            f'{xyz[2]:.12g}"/>\n    <axis xyz="{axis}"/>\n'
+            f'    <child link="{child}"/>\n    <origin xyz="{_v(xyz)}"/>\n'
+            f'    <axis xyz="{axis}"/>\n'
             f'    <limit lower="{-lim:g}" upper="{lim:g}" effort="1e6" velocity="1e6"/>\n'
             f'  </joint>\n')
 
@@ -230,7 +233,7 @@ def _joint(name, kind, parent, child, xyz=(0.0, 0.0, 0.0), axis="0 -1 0") -> str
 def _point(name, parent, xyz) -> str:
     return (f'  <link name="{name}"/>\n  <joint name="{name}_fixed" type="fixed">\n'
             f'    <parent link="{parent}"/>\n    <child link="{name}"/>\n'
-            f'    <origin xyz="{xyz[0]:.12g} {xyz[1]:.12g} {xyz[2]:.12g}"/>\n  </joint>\n')
+            f'    <origin xyz="{_v(xyz)}"/>\n  </joint>\n')
 
 
 def urdf_of_body(b: BipedBody) -> str:

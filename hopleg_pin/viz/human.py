@@ -89,24 +89,12 @@ class MeshSpec:
     rgba: tuple | None = None
 
 
-def _fields(raw) -> Mapping | None:
-    """A mapping of a TOML table or of the frozen record a description makes of one."""
-    if raw is None or isinstance(raw, Mapping):
-        return raw
-    import dataclasses
-
-    if dataclasses.is_dataclass(raw):
-        return {f.name: getattr(raw, f.name) for f in dataclasses.fields(raw)}
-    return dict(vars(raw))
-
-
 def _spec(link: str, v, src: str) -> MeshSpec:
     where = f"{src}: model.meshes.{link}"
     allowed = (f"allowed: a part ({', '.join(PARTS)}) or {{ part = ..., to = frame, "
                f"from = frame, rgba = [r, g, b, a] }}")
     if isinstance(v, str):
         v = {"part": v}
-    v = _fields(v)
     if not isinstance(v, Mapping) or set(v) - {"part", "to", "from", "rgba"} or \
             v.get("part") not in PARTS:
         raise InputError(f"{where}: got {v!r}; {allowed}")
@@ -127,7 +115,7 @@ def _spec(link: str, v, src: str) -> MeshSpec:
 def mesh_map(params) -> dict[str, MeshSpec]:
     """The links to draw with human meshes: the description's ``model.meshes`` (none
     without it)."""
-    raw = _fields(params.model.meshes)
+    raw = params.model.meshes
     if not raw:
         return {}
     return {link: _spec(link, v, params.source) for link, v in raw.items()}
@@ -237,9 +225,8 @@ def human_urdf(urdf_text: str, model, mapping: Mapping[str, MeshSpec], mesh_dir:
         f = subject if f is None else f
         el = links[link]
         rgba = spec.rgba or _link_rgba(root, el)
-        for tag in ("visual",):
-            for e in el.findall(tag):
-                el.remove(e)
+        for e in el.findall("visual"):
+            el.remove(e)
         rpy = pin.rpy.matrixToRpy(R)
         for piece in PARTS[spec.part].pieces:
             v = ET.SubElement(el, "visual")
