@@ -314,12 +314,14 @@ def test_newton_rosenbrock(jac):
     assert len(res.trace) == res.iterations + 1
 
 
-@pytest.mark.parametrize("failure", ["raise", "none", "nan"])
+@pytest.mark.parametrize("failure", ["raise", "graze", "none", "nan"])
 def test_newton_backs_off_where_the_residual_fails(failure):
     def residual(u):  # atan: full Newton steps from 1.8 overshoot to -2.7, outside |u| <= 2
         if abs(u[0]) > 2.0:
             if failure == "raise":
                 raise SimulationFailed("fell")
+            if failure == "graze":     # a variational residual meeting a grazing event
+                raise GrazingError("grazing crossing")
             return None if failure == "none" else [math.nan]
         return [math.atan(u[0])]
 

@@ -165,6 +165,76 @@ def test_energy_law_pumps_toward_E0():
         assert np.sign(power) == np.sign(E0 - E)
 
 
+def test_the_bounce_energy_is_the_total_less_the_coms_forward_kinetic_energy():
+    """regulated_energy = "bounce": E - 1/2 m x_G'^2, with x_G' from Pinocchio's CoM velocity
+    (the law reads it from H v), König's split of the kinetic energy; "total" is E."""
+    s = _system(**{"controller.regulated_energy": "bounce"})
+    c, n = s.controller, s.nq
+    x = start_state(s) + np.concatenate([np.zeros(n), 0.3 * np.ones(n)])
+    q, v = x[:n], x[n:]
+    pin.centerOfMass(s.body.model, s.body.data, q, v)
+    vx = s.body.data.vcom[0][0]
+    assert abs(vx) > 1.0
+    E = c.energy(q, v)
+    assert c.regulated_energy(q, v) == pytest.approx(E - 0.5 * c.mass * vx ** 2, rel=1e-12)
+    total = _system().controller
+    assert total.regulated_energy(q, v) == pytest.approx(E, rel=1e-15)
+
+
+def test_a_bad_regulated_energy_names_the_field_and_the_choices():
+    from hopleg_pin.robot.description import RobotError
+    with pytest.raises(RobotError, match=r"controller.regulated_energy: got 'height'.*'total'"
+                                         r".*'bounce'"):
+        _system(**{"controller.regulated_energy": "height"})
+
+
+def test_the_vpp_stance_hip_is_the_massless_legs_torque_toward_the_pivot():
+    """torso_law = "vpp" (Maus et al. 2010): the stance hip's torque is the one a massless
+    leg from the toe to the hip needs in equilibrium with the force f* along toe -> V (V =
+    G + vpp_height u, u the torso's axis, checked against the torso link's own CoM) whose
+    axial part is that of f0, the contact force without the stance hip's torque: tau +
+    a . ((toe - hip) x f*) = 0 about the hip's axis a = -y, tau the stance hip's torque
+    less the swing compensation (as with the PD: the torso does not feel the swing hip)."""
+    s = _system(**{"controller.torso_law": "vpp", "controller.vpp_height": 0.3})
+    b, c, n = s.body, s.controller, s.nq
+    x = start_state(s)
+    q = x[:n]
+    pin.forwardKinematics(b.model, b.data, q)
+    j = b.model.getJointId("pitch")
+    hip = b.data.oMi[j].translation[[0, 2]]
+    torso = b.data.oMi[j].act(b.model.inertias[j].lever)[[0, 2]] - hip
+    u = torso / np.linalg.norm(torso)
+    toe = b.point(q, c.toe["l"])
+    h = c.j["l"][0]
+    for sa in (-1, 1):
+        key = RunnerMode("stance", "toe_l", (sa, -sa))
+        tau = s.torques(x, key)
+        t0 = tau.copy()
+        t0[h] = 0.0
+        f0 = b.pinned_acceleration(q, x[n:], t0, c.toe["l"])[1]
+        assert np.linalg.norm(f0) > 100.0
+        r = b.com(q) + 0.3 * u - toe
+        e = (hip - toe) / np.linalg.norm(hip - toe)
+        f_star = (f0 @ e) / (r @ e) * r
+        arm = np.array([toe[0] - hip[0], 0.0, toe[1] - hip[1]])
+        moment = np.cross(arm, [f_star[0], 0.0, f_star[1]]) @ [0.0, -1.0, 0.0]
+        vpp = tau[h] + c.o.swing_compensation * tau[c.j["r"][0]]
+        assert abs(vpp) > 1.0 and abs(tau[c.j["r"][0]]) > 1.0
+        assert vpp + moment == pytest.approx(0.0, abs=1e-9 * abs(vpp))
+
+
+def test_vpp_without_its_height_names_the_missing_key(tmp_path):
+    from hopleg_pin.robot.description import RobotError
+    text = MALE.read_text().replace('table = "deleva1996_male.toml"',
+                                    f'table = "{DATA / "deleva1996_male.toml"}"')
+    text = "\n".join(l for l in text.split("\n") if not l.startswith("vpp_height"))
+    path = tmp_path / "biped.toml"
+    path.write_text(text.replace('torso_law = "pd"', 'torso_law = "vpp"'))
+    with pytest.raises(RobotError, match="controller.vpp_height: missing; allowed: a number "
+                                         "in m"):
+        system_for(robot_params(path))
+
+
 # ------------------------------------------------------------------------------ the orbit
 @pytest.fixture(scope="module")
 def run_orbit():

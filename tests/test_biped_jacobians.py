@@ -1,8 +1,9 @@
 """The running biped's controller Jacobian (hopleg_pin/biped/control.py,
 ``RunningLaws.torques_jacobian``) against central differences of its torques, signal by
 signal and law by law, in flight and in stance (the sgn law's four sign pairs, the rate law),
-with the description's options and with the other flight trailing hip and a partial swing
-compensation; and the whole mode field's Jacobian of the runner with it.
+with the description's options, with the other flight trailing hip and a partial swing
+compensation, with the bounce energy regulated and with the virtual pivot point's stance hip; and the whole mode field's Jacobian of
+the runner with it.
 
 States: the description's start perturbed by a seeded RNG (0.1 rad or m, 0.5 rad/s or m/s).
 Tolerance: the central differences (step 6e-6 relative) agree to ~1e-10 of each row's scale
@@ -32,6 +33,8 @@ VARIANTS = {
     "rate": {"controller.energy_law": "rate"},
     "swing_hip": {"controller.flight_trailing_hip": "swing",
                   "controller.swing_compensation": 0.6},
+    "bounce": {"controller.regulated_energy": "bounce", "controller.E0": 760.0},
+    "vpp": {"controller.torso_law": "vpp", "controller.vpp_height": 0.25},
 }
 
 
@@ -73,6 +76,8 @@ def test_the_signals_gradients_match_central_differences(biped):
         "energy_l": (lambda a: c._energy(a, "l"), lambda q, v: c.energy(q, v, "l")),
         "energy_r": (lambda a: c._energy(a, "r"), lambda q, v: c.energy(q, v, "r")),
         "momentum": (lambda a: c._momentum(a, toe), lambda q, v: c.momentum_about(q, v, toe)),
+        "regulated": (lambda a: c._regulated(a, "l"),
+                      lambda q, v: c.regulated_energy(q, v, "l")),
     }
     for i, name in enumerate(("toe_x", "toe_x'", "com_x", "com_x'")):
         signals[name] = (lambda a, i=i: c._placement(a, "r")[i],

@@ -17,6 +17,8 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
+from .saltation import GrazingError
+
 __all__ = ["SimulationFailed", "ShootingStatus", "NewtonStep", "ShootingResult",
            "newton_solve"]
 
@@ -67,10 +69,12 @@ class ShootingResult:
 
 
 def _evaluate(residual, u):
-    """Residual at ``u`` as a finite float array, or ``None`` if the evaluation failed."""
+    """Residual at ``u`` as a finite float array, or ``None`` if the evaluation failed (a
+    grazing event too: a variational residual is not differentiable there, so the trial is
+    refused and the line search steps back)."""
     try:
         r = residual(u)
-    except SimulationFailed:
+    except (SimulationFailed, GrazingError):
         return None
     if r is None:
         return None
@@ -157,7 +161,7 @@ def newton_solve(residual: Callable[[np.ndarray], np.ndarray | None], u0, *,
             if kind == "analytic":
                 try:
                     J = jacobian(u)
-                except SimulationFailed:
+                except (SimulationFailed, GrazingError):
                     J = None
                 J = None if J is None else np.asarray(J, dtype=float)
                 if J is None or J.shape != (r.size, u.size) or not np.all(np.isfinite(J)):

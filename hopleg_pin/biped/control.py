@@ -9,7 +9,9 @@ stance on toe_l (Raibert's three parts: height by energy, speed by foot placemen
 by the stance hip)
   - stance ankle and knee: the springs (2) and the energy laws (7)-(8),
     ``-P_E (E - E0) sgn(q')`` (E: the whole body's kinetic and gravitational energy and the
-    stance leg's spring energy), the sign pair the controller's state;
+    stance leg's spring energy; with ``regulated_energy = "bounce"`` less the CoM's forward
+    kinetic energy ``1/2 m x_G'^2``, so that E0 sets the bounce and K_v alone the speed), the
+    sign pair the controller's state;
   - stance hip: the torso's pitch held by a PD, ``tau = torso_Kp (pitch - pitch_ref) +
     torso_Kd pitch' - swing_compensation tau_swing_hip`` (the role of (9) on a real body:
     with ``swing_compensation = 1``, the default, the torso feels the PD alone, the swing
@@ -108,6 +110,11 @@ class _Dual:
         return _Dual(self.val * o, _scale(self.grad, o))
 
     __rmul__ = __mul__
+
+    def __truediv__(self, o):
+        if isinstance(o, _Dual):
+            return self * _Dual(1.0 / o.val, _scale(o.grad, -1.0 / o.val ** 2))
+        return _Dual(self.val / o, _scale(self.grad, 1.0 / o))
 
     def __pow__(self, p: int):
         return _Dual(self.val ** p, _scale(self.grad, p * self.val ** (p - 1)))
@@ -233,6 +240,21 @@ class RunningLaws:
             raise RobotError(f"{src}: controller.energy_law: got {law!r}; allowed: 'sgn' (the "
                              f"paper's (7)-(8)) or 'rate' (sgn(q') replaced by q' in rad/s)")
         self.rate_law = law == "rate"
+        measure = getattr(o, "regulated_energy", "total")
+        if measure not in ("total", "bounce"):
+            raise RobotError(f"{src}: controller.regulated_energy: got {measure!r}; allowed: "
+                             f"'total' (the paper's E) or 'bounce' (E less the CoM's forward "
+                             f"kinetic energy 1/2 m x_G'^2)")
+        self.bounce = measure == "bounce"
+        torso = getattr(o, "torso_law", "pd")
+        if torso not in ("pd", "vpp"):
+            raise RobotError(f"{src}: controller.torso_law: got {torso!r}; allowed: 'pd' (the "
+                             f"pitch PD) or 'vpp' (the ground force through a virtual pivot "
+                             f"point vpp_height above the CoM)")
+        self.vpp = torso == "vpp"
+        if self.vpp and not isinstance(getattr(o, "vpp_height", None), float):
+            raise RobotError(f"{src}: controller.vpp_height: missing; allowed: a number in m "
+                             f"(the virtual pivot point above the CoM, along the torso)")
         # the trailing leg's hip in flight: 'swing' (the swing PD) or 'damp' (damping only)
         self.flight_trailing_hip = getattr(o, "flight_trailing_hip", "swing")
 
@@ -241,6 +263,11 @@ class RunningLaws:
         """The law's E: kinetic + gravitational energy of the whole body and the stance
         leg's spring energy [J]."""
         return self._energy(_At(q, v, False), stance)
+
+    def regulated_energy(self, q, v, stance: str = "l") -> float:
+        """The E the stance laws drive to E0 [J]: :meth:`energy`, less ``1/2 m x_G'^2``
+        with ``regulated_energy = "bounce"``."""
+        return self._regulated(_At(q, v, False), stance)
 
     def momentum_about(self, q, v, frame: int) -> float:
         """The angular momentum of the whole body about the point ``frame`` [kg m^2/s],
@@ -292,6 +319,22 @@ class RunningLaws:
         q = x.q
         return T + U + 0.5 * self.kB * (q[a] - self.ankle_rest) ** 2 + \
             0.5 * self.kC * (q[k] - self.knee_rest) ** 2
+
+    def _regulated(self, x, stance):
+        E = self._energy(x, stance)
+        if not self.bounce:
+            return E
+        # Raibert's height by energy: the forward motion is the placement's business, so the
+        # energy laws see the energy in the frame that travels with the CoM's forward speed
+        return E - 0.5 * self.mass * self._com_vx(x) ** 2
+
+    def _com_vx(self, x):
+        """x_G' = (H v)[base_x] / m [m/s]."""
+        bx = self.base[0]
+        if not x.grad:
+            return float(self.m.mass_matrix(x.q0)[bx] @ x.v0) / self.mass
+        H, Hv, dHv = self._kinetic(x)
+        return _Dual(Hv[bx] / self.mass, np.concatenate([dHv[bx], H[bx]]) / self.mass)
 
     def _momentum(self, x, frame):
         q, v = x.q0, x.v0
@@ -361,13 +404,61 @@ class RunningLaws:
     def _stance(self, tau, x, s, signs):
         h, k, a = self.j[s]
         o, q, v = self.o, x.q, x.v
-        c = -o.PE * (self._energy(x, s) - o.E0)
+        c = -o.PE * (self._regulated(x, s) - o.E0)
         if signs is None:        # the rate law: sgn(q') replaced by q' / (1 rad/s)
             fa, fk = v[a], v[k]
         else:
             fa, fk = signs
         tau[k] = -self.kC * (q[k] - self.knee_rest) + c * fk
         tau[a] = -self.kB * (q[a] - self.ankle_rest) + c * fa
+
+    def _vpp_hip(self, tau, x, s):
+        """The stance hip's torque of the virtual pivot point (Maus et al. 2010): the torque
+        a massless leg from the toe to the hip needs so that the ground force, of the axial
+        component it carries, points at V = G + vpp_height u (u the torso's axis):
+        ``tau = -(f0 . d) (d x r) / (d . r)``, d = hip - toe, r = V - toe, f0 the contact
+        force without the stance hip's torque, (d x r) the y component (the hip's axis -y).
+        The exact condition (the whole body's force through V) is not used: the hip torque's
+        leverage on the contact force is a tenth to a third of the massless leg's here and
+        vanishes where it turns parallel to r (docs/biped.md)."""
+        h = self.j[s][0]
+        q0, v0, n = x.q0, x.v0, self.nq
+        frame = self.toe[s]
+        t0 = np.array([getattr(t, "val", t) for t in tau], dtype=float)
+        t0[h] = 0.0
+        th = q0[self.pitch]
+        sin, cos = math.sin(th), math.cos(th)
+        bx, bz = self.base
+        if not x.grad:
+            f0 = self.m._kkt(q0, v0, t0, frame)[1]
+            toe, G = self.m.point(q0, frame), self.m.com(q0)
+            ux, uz = -sin, cos
+        else:
+            *_, f0, _, _, _, df_dq, df_dv, df_dtau = \
+                self.m.pinned_acceleration_derivatives(q0, v0, t0, frame)
+            dtau = np.zeros((n, 2 * n))                    # the other torques' gradients
+            for i, t in enumerate(tau):
+                if i != h and isinstance(t, _Dual):
+                    if type(t.grad) is dict:
+                        for j, c in t.grad.items():
+                            dtau[i, j] = c
+                    else:
+                        dtau[i] = t.grad
+            df = np.hstack([df_dq, df_dv]) + df_dtau @ dtau
+            f0 = [_Dual(f0[i], df[i]) for i in range(2)]
+            p, J, _, _ = self._point_kinematics(x, frame)
+            z = np.zeros(n)
+            toe = [_Dual(p[i], np.concatenate([J[i], z])) for i in range(2)]
+            H = self._kinetic(x)[0]
+            Gv = self.m.com(q0)
+            G = [_Dual(Gv[i], np.concatenate([H[b], z]) / self.mass)
+                 for i, b in enumerate((bx, bz))]     # the CoM's rows H[base] / m
+            ux = _Dual(-sin, {self.pitch: -cos})
+            uz = _Dual(cos, {self.pitch: -sin})
+        hv = self.o.vpp_height
+        dx, dz = x.q[bx] - toe[0], x.q[bz] - toe[1]       # the hip is at (base_x, base_z)
+        rx, rz = G[0] + hv * ux - toe[0], G[1] + hv * uz - toe[1]
+        tau[h] = -(f0[0] * dx + f0[1] * dz) * (dz * rx - dx * rz) / (dx * rx + dz * rz)
 
     def _laws(self, x, mode) -> list:
         """The torques at ``x`` in ``mode``: floats, or _Dual numbers (0.0 for none)."""
@@ -385,8 +476,11 @@ class RunningLaws:
         self._swing(tau, x, w)
         self._stance(tau, x, s, mode.state)
         h = self.j[s][0]
-        tau[h] = o.torso_Kp * (q[self.pitch] - self.pitch_ref) + o.torso_Kd * v[self.pitch] \
-            - getattr(o, "swing_compensation", 1.0) * tau[self.j[w][0]]
+        if self.vpp:
+            self._vpp_hip(tau, x, s)
+        else:
+            tau[h] = o.torso_Kp * (q[self.pitch] - self.pitch_ref) + o.torso_Kd * v[self.pitch]
+        tau[h] = tau[h] - getattr(o, "swing_compensation", 1.0) * tau[self.j[w][0]]
         return tau
 
     def torques(self, q, v, mode) -> np.ndarray:
