@@ -337,3 +337,18 @@ def test_the_female_runner_has_its_own_stored_stable_orbit():
     o = st.orbit
     assert o.stable and o.step["mean_velocity"] > 2.0
     assert o.step["period"] == pytest.approx(0.6178115567, rel=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case, period", [("run_bounce", 0.4842633672), ("run_vpp", 0.4798722546)])
+def test_the_other_laws_cases_run_forward_on_stable_orbits_checked_against_fd(case, period):
+    """Case run_bounce (regulated_energy = "bounce") and case run_vpp (torso_law = "vpp"):
+    their stored orbits are converged, stable, forward orbits of these parameters, with the
+    monodromy (the new laws' saltation and Jacobians) equal to finite differences'."""
+    from hopleg_pin.robot.start import start_gait
+    st = start_gait(robot_params(MALE, case), check_fd=True)
+    assert st.converged and st.kind == "cache"
+    o = st.orbit
+    assert o.stable and o.spectral_radius < 0.95 and o.step["mean_velocity"] > 3.0
+    assert o.step["period"] == pytest.approx(period, rel=1e-6)
+    assert o.fd_multiplier_max_abs_diff < 1e-5
