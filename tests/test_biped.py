@@ -227,6 +227,7 @@ def test_vpp_without_its_height_names_the_missing_key(tmp_path):
     from hopleg_pin.robot.description import RobotError
     text = MALE.read_text().replace('table = "deleva1996_male.toml"',
                                     f'table = "{DATA / "deleva1996_male.toml"}"')
+    text = text[:text.index("[cases.run_vpp]")]       # the case that sets it
     text = "\n".join(l for l in text.split("\n") if not l.startswith("vpp_height"))
     path = tmp_path / "biped.toml"
     path.write_text(text.replace('torso_law = "pd"', 'torso_law = "vpp"'))

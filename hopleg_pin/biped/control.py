@@ -168,6 +168,19 @@ def _sub(g, h):
     return g - h
 
 
+def _jacobian(values, n: int) -> np.ndarray:
+    """The rows d value / d(q, v) (len(values) x 2 n) of floats (zero rows) and _Duals."""
+    J = np.zeros((len(values), 2 * n))
+    for i, t in enumerate(values):
+        if isinstance(t, _Dual):
+            if type(t.grad) is dict:
+                for j, c in t.grad.items():
+                    J[i, j] = c
+            else:
+                J[i] = t.grad
+    return J
+
+
 class _Coordinates:
     """The coordinates x[i] as :class:`_Dual` numbers with unit (sparse) gradients, each
     made when a law reads it (a law reads a few of the 2 nq); ``offset``: the first one's
@@ -436,14 +449,8 @@ class RunningLaws:
         else:
             *_, f0, _, _, _, df_dq, df_dv, df_dtau = \
                 self.m.pinned_acceleration_derivatives(q0, v0, t0, frame)
-            dtau = np.zeros((n, 2 * n))                    # the other torques' gradients
-            for i, t in enumerate(tau):
-                if i != h and isinstance(t, _Dual):
-                    if type(t.grad) is dict:
-                        for j, c in t.grad.items():
-                            dtau[i, j] = c
-                    else:
-                        dtau[i] = t.grad
+            dtau = _jacobian(tau, n)                       # the other torques' gradients
+            dtau[h] = 0.0
             df = np.hstack([df_dq, df_dv]) + df_dtau @ dtau
             f0 = [_Dual(f0[i], df[i]) for i in range(2)]
             p, J, _, _ = self._point_kinematics(x, frame)
@@ -489,15 +496,7 @@ class RunningLaws:
     def torques_jacobian(self, q, v, mode) -> np.ndarray:
         """d torques / d(q, v) (nq x 2 nq), analytic: :meth:`torques`' laws on _Dual
         numbers (the module doc)."""
-        J = np.zeros((self.nq, 2 * self.nq))
-        for i, t in enumerate(self._laws(_At(q, v, True), mode)):
-            if isinstance(t, _Dual):
-                if type(t.grad) is dict:
-                    for j, c in t.grad.items():
-                        J[i, j] = c
-                else:
-                    J[i] = t.grad
-        return J
+        return _jacobian(self._laws(_At(q, v, True), mode), self.nq)
 
     # ------------------------------------------------------------------ the sign pair
     def enter(self, q, v, phase, contact):
