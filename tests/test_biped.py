@@ -353,3 +353,66 @@ def test_the_other_laws_cases_run_forward_on_stable_orbits_checked_against_fd(ca
     assert o.stable and o.spectral_radius < 0.95 and o.step["mean_velocity"] > 3.0
     assert o.step["period"] == pytest.approx(period, rel=1e-6)
     assert o.fd_multiplier_max_abs_diff < 1e-5
+
+
+# ------------------------------------------------------------------------------ the heel
+def _heel_step():
+    """model.heel = true: one step from case run's stored orbit, and the runner."""
+    from hopleg_pin.robot.cache import _entries
+    p = robot_params(MALE, "run", {"model.heel": True})
+    s = system_for(p)
+    x0 = np.array(_entries(p)["run"]["touchdown_state"])
+    return s, simulate_steps(s, 1, s.reset(x0), sample_dt=2e-3)
+
+
+def test_the_heel_lands_the_foot_flat_and_lifts_off_again():
+    """model.heel: the stance goes toe, flat (the ankle on the ground too), toe, flight; at
+    the heel's impact the toe and the heel's normal velocity stop, in flat the ground pushes
+    on the heel, and the ankle no longer dips below the ground (it did by 6 cm)."""
+    s, sim = _heel_step()
+    assert sim.status.value == "completed"
+    phases = [m.phase for m in sim.modes]
+    seq = [phases[0]] + [b for a, b in zip(phases, phases[1:]) if a != b]
+    assert seq == ["stance", "flat", "stance", "flight"]
+    n, b = s.nq, s.body
+    toe, heel = b.model.getFrameId("toe_l"), b.model.getFrameId("ankle_point_l")
+    flat = [(x, m) for x, m in zip(sim.x, sim.modes) if m.phase == "flat"]
+    x, m = flat[0]
+    xp = s.heel_reset(x, "toe_l")
+    assert np.abs(b.point_jacobian(xp[:n], toe) @ xp[n:]).max() < 1e-9
+    assert abs(b.ground.normal @ b.point_jacobian(xp[:n], heel) @ xp[n:]) < 1e-9
+    assert all(s.heel_force(x, m) > -1e-6 for x, m in flat)
+    assert max(s.heel_force(x, m) for x, m in flat) > 100.0
+    assert sim.steps[0]["min_ankle_height"] > -1e-6
+
+
+def test_the_flat_modes_field_and_heel_liftoff_gradient_match_central_differences():
+    from hopleg_pin.hybrid.engine import central_differences
+    s, sim = _heel_step()
+    x, m = next((x, m) for x, m in zip(sim.x, sim.modes) if m.phase == "flat")
+    f, A = s.mode_rhs_and_jacobian(x, m)
+    np.testing.assert_array_equal(f, s.mode_rhs(x, m))
+    F = s.mode_jacobian_fd(x, m)
+    assert np.abs(A - F).max() <= 1e-6 * np.abs(F).max()
+    for heel in (False, True):
+        force = s.heel_force if heel else s.normal_force
+        g = s.normal_force_gradient(x, m, heel=heel)
+        fd = central_differences(lambda y: force(y, m), x)[0]
+        assert np.abs(g - fd).max() <= 1e-6 * np.abs(fd).max()
+
+
+def test_a_passive_flat_foot_keeps_the_energy():
+    """Without a controller the foot-flat phase is conservative: the energy of a state from
+    the flat phase, integrated 50 ms with the toe pinned and the heel held, is constant."""
+    from scipy.integrate import solve_ivp
+    s, sim = _heel_step()
+    x, m = next((x, m) for x, m in zip(sim.x, sim.modes) if m.phase == "flat")
+    p = robot_params(MALE, "run", {"model.heel": True})
+    passive = system_for(dataclasses.replace(p, model=dataclasses.replace(p.model,
+                                                                           controller="none")))
+    key = RunnerMode("flat", "toe_l", None)
+    sol = solve_ivp(lambda t, y: passive.mode_rhs(y, key), (0.0, 0.05), x, rtol=1e-11,
+                    atol=1e-11)
+    E = [sum(passive.body.energy(y)) for y in sol.y.T]
+    assert sol.success and max(E) - min(E) < 1e-6 * abs(E[0])
+    assert np.abs(sol.y[:, -1] - x).max() > 1e-3        # it moved

@@ -120,6 +120,49 @@ def test_the_compass_gaits_strike_contact_pinned_too(compass):
         lambda z: b.pinned_acceleration(z[:n], z[n:2 * n], z[2 * n:], b.strike)[0], y))
 
 
+def test_two_frames_pinned_together_their_derivatives_and_impact():
+    """A foot flat on the ground: the biped's toe pinned and its ankle held on the ground
+    (one KKT system of three rows; a second pinned point would be redundant). The toe's
+    acceleration and the ankle's vertical one vanish, the derivatives match central
+    differences, and the plastic impact stops the toe and the ankle's vertical motion and
+    loses kinetic energy."""
+    import pinocchio as pin
+    from hopleg_pin.robot.api import robot_params
+    from hopleg_pin.robot.orbit import system_for
+    from hopleg_pin.robot.simulate import start_state
+    s = system_for(robot_params(Path(__file__).resolve().parents[1] / "hopleg_pin" / "data" /
+                                "biped_deleva1996_male.toml"))
+    b, n = s.body, s.nq
+    up = np.array([[0.0, 1.0]])
+    feet = (b.model.getFrameId("toe_l"), (b.model.getFrameId("ankle_point_l"), up))
+    rng = np.random.default_rng(5)
+    x = start_state(s) + np.concatenate([0.05 * rng.normal(size=n), 0.5 * rng.normal(size=n)])
+    q, v, tau = x[:n], x[n:], 20 * rng.normal(size=n)
+    a, f = b.pinned_acceleration(q, v, tau, feet)
+    assert f.shape == (3,)
+    pin.forwardKinematics(b.model, b.data, q, v, a)
+    pin.updateFramePlacements(b.model, b.data)
+    for fr, rows in ((feet[0], [0, 2]), (feet[1][0], [2])):
+        acc = pin.getFrameClassicalAcceleration(b.model, b.data, fr, pin.LOCAL_WORLD_ALIGNED)
+        assert np.abs(acc.linear[rows]).max() < 1e-9
+    one = b.pinned_acceleration(q, v, tau, feet[0])
+    assert np.abs(one[0] - a).max() > 1e-3          # the second contact changes the motion
+    y = np.concatenate([q, v, tau])
+    r = b.pinned_acceleration_derivatives(q, v, tau, feet)
+    np.testing.assert_array_equal(r[0], a)
+    assert_jacobian_close(np.hstack(r[2:5]), _fd(
+        lambda z: b.pinned_acceleration(z[:n], z[n:2 * n], z[2 * n:], feet)[0], y))
+    assert_jacobian_close(np.hstack(r[5:]), _fd(
+        lambda z: b.pinned_acceleration(z[:n], z[n:2 * n], z[2 * n:], feet)[1], y))
+    v_plus, impulse = b.plastic_impact(q, v, feet)
+    assert impulse.shape == (3,)
+    J = np.vstack([b.point_jacobian(q, feet[0]), up @ b.point_jacobian(q, feet[1][0])])
+    assert np.abs(J @ v_plus).max() < 1e-10
+    H = b.mass_matrix(q)
+    assert 0.5 * v_plus @ H @ v_plus < 0.5 * v @ H @ v
+    np.testing.assert_allclose(H @ (v_plus - v), J.T @ impulse, atol=1e-9)
+
+
 # ---------------------------------------------------------------------- the modes' fields
 def test_the_walkers_field_jacobian_matches_central_differences(compass):
     for x in _states(compass, "compass"):

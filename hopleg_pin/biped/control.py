@@ -501,13 +501,13 @@ class RunningLaws:
     # ------------------------------------------------------------------ the sign pair
     def enter(self, q, v, phase, contact):
         """A stance starts with the signs of the stance ankle's and knee's rates."""
-        if phase != "stance" or self.rate_law:
+        if phase == "flight" or self.rate_law:       # stance, or flat: the heel down too
             return None
         _, k, a = self.j[self.side_of[contact]]
         return (_sign(v[a]), _sign(v[k]))
 
     def switches(self, mode):
-        if mode.phase != "stance" or self.rate_law:
+        if mode.phase == "flight" or self.rate_law:
             return []
         _, k, a = self.j[self.side_of[mode.contact]]
         sa, sk = mode.state

@@ -54,7 +54,7 @@ def step_record(system, run, x_plus) -> dict:
     t_touch = run.arcs[0].t_start
     frames = ankles + [swing_toe]
     for arc, t, X in _samples(run, 2 * n):
-        stance = arc.mode[0] == "stance"
+        stance = arc.mode[0] != "flight"          # stance, or flat (the heel down too)
         neg = []
         for tk, x in zip(t, X):
             q = x[:n]

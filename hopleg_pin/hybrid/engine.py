@@ -132,6 +132,7 @@ class RunStatus(str, Enum):
     INTEGRATOR_FAILED = "integrator_failed"
     SLIDING = "sliding"                # a Filippov sliding mode the system does not model
     INCONSISTENT = "inconsistent"      # a mode with no solution (Painleve's paradox of friction)
+    HEEL_ONLY = "heel_only"            # a foot on its heel alone, which a runner does not model
 
 
 class ModeInconsistent(np.linalg.LinAlgError):

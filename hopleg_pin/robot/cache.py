@@ -37,6 +37,9 @@ def params_digest(p: RobotParams) -> str:
              else None)
     for key in ("orbits", "meshes"):       # where orbits are stored and how they are drawn
         d["model"].pop(key, None)
+    if not d["model"].get("heel"):         # heels that are no contacts change no orbit
+        d["model"].pop("heel", None)
+        d["model"].pop("heels", None)
     return hashlib.sha256(json.dumps(jsonable(d), sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -117,6 +117,12 @@ class RobotDescription:
     contact_labels: tuple[tuple[str, str], ...] = _m(
         "a name for each contact frame (e.g. toe_l = \"left\"): the physical stance contact "
         "of each simulated step is reported under it as stance_leg", default=())
+    heel: bool = _m("a runner's heel is a second contact of its foot (the leg's contact.heel): "
+                    "in stance on a contact of ``heels`` its heel may touch down (foot flat: "
+                    "the contact pinned, the heel held on the ground) and lift off again",
+                    default=False)
+    heels: tuple[tuple[str, str], ...] = _m(
+        "the heel frame of each stance contact (e.g. toe_l = \"ankle_point_l\")", default=())
     meshes: Any = _m("links drawn with example-robot-data's human meshes by hopleg view: a "
                      "table of link = part or { part, to, from, rgba } (hopleg_pin.viz.human; "
                      "checked when drawn)", default=None)
@@ -318,14 +324,21 @@ def _options(table: Any, src: str):
     return cls(**{k: (v if isinstance(v, str) else float(v)) for k, v in table.items()})
 
 
-def _labels(table: Any, src: str) -> tuple[tuple[str, str], ...]:
+def _labels(table: Any, src: str, key: str = "model.contact_labels",
+            example: str = 'toe_l = "left"') -> tuple[tuple[str, str], ...]:
     if table is None:
         return ()
     if not isinstance(table, Mapping) or not all(isinstance(v, str) and v
                                                  for v in table.values()):
-        raise RobotError(f"{src}: model.contact_labels: got {table!r}; allowed: a table of "
-                         f"frame = \"name\" (e.g. toe_l = \"left\")")
+        raise RobotError(f"{src}: {key}: got {table!r}; allowed: a table of frame = "
+                         f"\"name\" (e.g. {example})")
     return tuple(table.items())
+
+
+def _flag(value: Any, key: str, src: str) -> bool:
+    if not isinstance(value, bool):
+        raise RobotError(f"{src}: {key}: got {value!r}; allowed: true or false")
+    return value
 
 
 def _meshes(table: Any, src: str) -> dict | None:
@@ -380,6 +393,8 @@ def robot_from_dict(data: Mapping, source: str) -> RobotParams:
         start=_start(m.get("start", {}), source),
         start_steps=_count(m.get("start_steps", 30), "model.start_steps", source),
         orbits=m.get("orbits", ""), contact_labels=_labels(m.get("contact_labels"), source),
+        heel=_flag(m.get("heel", False), "model.heel", source),
+        heels=_labels(m.get("heels"), source, "model.heels", 'toe_l = "ankle_point_l"'),
         meshes=_meshes(m.get("meshes"), source),
         **dict(zip(("mass", "mass_links"), _mass(m.get("mass"), source))))
     for key in ("controller", "section", "indicators", "orbits"):

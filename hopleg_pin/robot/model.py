@@ -27,6 +27,19 @@ def _cross(a, B) -> np.ndarray:
     return pin.skew(a).dot(B)
 
 
+_PIN = np.eye(2)
+
+
+def _frames(frame) -> list:
+    """A contact as [(frame id, P)]: P (k x 2) the world (x, z) directions it holds, the
+    identity for a pinned point. ``frame``: an id (pinned), or a tuple of ids and (id, P)
+    pairs held together (a foot flat: the toe pinned, the heel held along the ground's
+    normal, P = n^T; two pinned points of one planar body would be redundant)."""
+    items = frame if isinstance(frame, tuple) else (frame,)
+    return [(f, _PIN) if not isinstance(f, tuple) else (f[0], np.atleast_2d(f[1]))
+            for f in items]
+
+
 def _is_prismatic(shortname: str) -> bool:
     # JointModelPX/PY/PZ and JointModelPrismaticUnaligned (not Planar, which nq != nv excludes)
     return shortname.startswith("JointModelP") and "Planar" not in shortname
@@ -267,17 +280,22 @@ class RigidModel:
         Minv[self._lower] = Minv.T[self._lower]
         return a, da_dq.copy(), da_dv.copy(), Minv
 
-    def _kkt(self, q, v, tau, frame: int):
-        """The KKT system of the pinned ``frame`` and its solution: (a, f, K, J6), J6 the
-        frame's 6-row LOCAL_WORLD_ALIGNED Jacobian."""
+    def _kkt(self, q, v, tau, frame):
+        """The KKT system of the contact ``frame`` (an id, pinned, or a tuple, see
+        :func:`_frames`) and its solution: (a, f, K, J6), f the force along each held
+        direction in turn ((x, z) of a pinned frame), J6 the frames' 6-row
+        LOCAL_WORLD_ALIGNED Jacobians stacked."""
         m, d, n = self.model, self.data, self.nq
+        frames = _frames(frame)
         H = self.mass_matrix(q)
         b = pin.nonLinearEffects(m, d, q, v)
-        J6 = pin.computeFrameJacobian(m, d, q, frame, _LWA)
-        J = J6[_ROWS, :]
+        J6 = np.vstack([pin.computeFrameJacobian(m, d, q, f, _LWA) for f, _ in frames])
+        J = np.vstack([P @ J6[6 * i:6 * i + 6][_ROWS] for i, (_, P) in enumerate(frames)])
         pin.forwardKinematics(m, d, q, v, np.zeros(n))
-        Jdv = pin.getFrameClassicalAcceleration(m, d, frame, _LWA).linear[_ROWS]
-        K = np.zeros((n + 2, n + 2))
+        Jdv = np.concatenate([P @ pin.getFrameClassicalAcceleration(m, d, f, _LWA).linear[_ROWS]
+                              for f, P in frames])
+        k = J.shape[0]
+        K = np.zeros((n + k, n + k))
         K[:n, :n], K[:n, n:], K[n:, :n] = H, J.T, J
         sol = np.linalg.solve(K, np.concatenate([tau - b, -Jdv]))
         return sol[:n], -sol[n:], K, J6
@@ -303,44 +321,59 @@ class RigidModel:
         it computes)."""
         m, d, n = self.model, self.data, self.nq
         frame = self.stance if frame is None else frame
+        frames = _frames(frame)
         a, f, K, J6 = self._kkt(q, v, tau, frame)
-        f3 = np.array([f[0], 0.0, f[1]])
-        Jl, Jw = J6[:3], J6[3:]
-        # the contact force as an external force on the parent joint, in its frame
-        jid = m.frames[frame].parentJoint
-        pin.updateFramePlacement(m, d, frame)    # oMi from _kkt's forwardKinematics
-        oMf = d.oMf[frame]
-        fext = [pin.Force.Zero()] * m.njoints
-        fext[jid] = d.oMi[jid].actInv(pin.Force(f3, _cross(oMf.translation, f3)))
+        k = len(f)
+        # each contact force as an external force on its parent joint, in the joint's frame
+        fext = [pin.Force.Zero() for _ in range(m.njoints)]
+        world_fixed = np.zeros((n, n))    # J_p^T (w_k x f) summed over the contacts
+        starts = np.cumsum([0] + [len(P) for _, P in frames])
+        for i, (fr, P) in enumerate(frames):
+            fw = P.T @ f[starts[i]:starts[i + 1]]            # the world (x, z) force
+            f3 = np.array([fw[0], 0.0, fw[1]])
+            Jl, Jw = J6[6 * i:6 * i + 3], J6[6 * i + 3:6 * i + 6]
+            jid = m.frames[fr].parentJoint
+            pin.updateFramePlacement(m, d, fr)    # oMi from _kkt's forwardKinematics
+            fext[jid] = fext[jid] + d.oMi[jid].actInv(
+                pin.Force(f3, _cross(d.oMf[fr].translation, f3)))
+            world_fixed += Jl.T.dot(_cross(f3, Jw))
         dID_dq, dID_dv, _ = pin.computeRNEADerivatives(m, d, q, v, a, fext)
         # the KKT right-hand sides: [-dID_dq, -dID_dv, I; -dc_dq, -dc_dv, 0]
-        rhs = np.zeros((n + 2, 3 * n))
-        rhs[:n, :n] = Jl.T.dot(_cross(f3, Jw)) - dID_dq   # dID_dq + J_p^T (w_k x f), negated
+        rhs = np.zeros((n + k, 3 * n))
+        rhs[:n, :n] = world_fixed - dID_dq                 # dID_dq + J_p^T (w_k x f), negated
         np.negative(dID_dv, out=rhs[:n, n:2 * n])
         rhs[:n, 2 * n:][self._diag] = 1.0
-        # the contact's classical acceleration c = R (a_L + w_L x v_L) and its derivatives
+        # each contact's classical acceleration c = R (a_L + w_L x v_L) and its derivatives
         pin.computeForwardKinematicsDerivatives(m, d, q, v, a)
-        v_dq, a_dq, a_dv, a_da = pin.getFrameAccelerationDerivatives(m, d, frame, pin.LOCAL)
-        vel = pin.getFrameVelocity(m, d, frame, pin.LOCAL)
-        w, vl = vel.angular, vel.linear
-        R = oMf.rotation
-        # d(w x v_L) = dw x v_L + w x dv_L = w x dv_L - v_L x dw; dc/dq_k has also the
-        # rotation's term w_k x c, which is zero: c = 0 at the KKT solution
-        dcL_dq = a_dq[:3] + _cross(w, v_dq[:3]) - _cross(vl, v_dq[3:])
-        dcL_dv = a_dv[:3] + _cross(w, a_da[:3]) - _cross(vl, a_da[3:])
-        rhs[n:, :n] = -R.dot(dcL_dq)[_ROWS]
-        rhs[n:, n:2 * n] = -R.dot(dcL_dv)[_ROWS]
+        for i, (fr, P) in enumerate(frames):
+            v_dq, a_dq, a_dv, a_da = pin.getFrameAccelerationDerivatives(m, d, fr, pin.LOCAL)
+            vel = pin.getFrameVelocity(m, d, fr, pin.LOCAL)
+            w, vl = vel.angular, vel.linear
+            R = d.oMf[fr].rotation
+            # d(w x v_L) = dw x v_L + w x dv_L = w x dv_L - v_L x dw; dc/dq_k has also the
+            # rotation's term w_k x c, zero for a pinned frame (c = 0 at the KKT solution),
+            # not along the directions a frame held along the normal leaves free
+            dcL_dq = a_dq[:3] + _cross(w, v_dq[:3]) - _cross(vl, v_dq[3:])
+            dcL_dv = a_dv[:3] + _cross(w, a_da[:3]) - _cross(vl, a_da[3:])
+            dc_dq = R.dot(dcL_dq)
+            if P is not _PIN:
+                c = R.dot(pin.getFrameClassicalAcceleration(m, d, fr, pin.LOCAL).linear)
+                dc_dq -= _cross(c, J6[6 * i + 3:6 * i + 6])
+            rows = slice(n + starts[i], n + starts[i + 1])
+            rhs[rows, :n] = -P @ dc_dq[_ROWS]
+            rhs[rows, n:2 * n] = -P @ R.dot(dcL_dv)[_ROWS]
         # numpy's solve (scipy's LAPACK threads a many-column solve, slow on a busy machine)
         sol = np.linalg.solve(K, rhs)
         da, df = sol[:n], -sol[n:]
         return (a, f, da[:, :n], da[:, n:2 * n], da[:, 2 * n:], df[:, :n], df[:, n:2 * n],
                 df[:, 2 * n:])
 
-    def plastic_impact(self, q, v, frame: int) -> tuple[np.ndarray, np.ndarray]:
-        """(v+, impulse [N s]) of a plastic impact of ``frame`` with every other contact
-        released: v+ = v - H^-1 J^T (J H^-1 J^T)^-1 J v (the frame stops)."""
+    def plastic_impact(self, q, v, frame) -> tuple[np.ndarray, np.ndarray]:
+        """(v+, impulse [N s]) of a plastic impact of ``frame`` (an id, or a tuple of ids
+        that stop together) with every other contact released: v+ = v - H^-1 J^T
+        (J H^-1 J^T)^-1 J v (the frames stop)."""
         H = self.mass_matrix(q)
-        J = self.point_jacobian(q, frame)
+        J = np.vstack([P @ self.point_jacobian(q, f) for f, P in _frames(frame)])
         v_plus = v - impact_projection(H, J) @ v
         # the impulse from the momentum balance H (v+ - v-) = J^T Lambda
         impulse = np.linalg.lstsq(J.T, H @ (v_plus - v), rcond=None)[0]

@@ -1,9 +1,11 @@
 """A runner as a hybrid system for the generic engine: flight and stance, contacts that
 touch down and lift off (``shape = "runner"`` in a description).
 
-Modes are keyed ``(phase, contact, state)``: ``("flight", None, s)`` with no contact, and
-``("stance", frame, s)`` with the contact ``frame`` pinned; ``s`` is the controller's own
-discrete state (None for a controller without one). Transitions:
+Modes are keyed ``(phase, contact, state)``: ``("flight", None, s)`` with no contact,
+``("stance", frame, s)`` with the contact ``frame`` pinned and, with ``model.heel``,
+``("flat", frame, s)``: the contact pinned and its heel (``model.heels``) held on the ground
+(a foot flat); ``s`` is the controller's own discrete state (None for a controller without
+one). Transitions:
 
 - in flight, each contact's touchdown (its height falls through 0): a plastic impact of
   that contact; the strike contact's touchdown is the section event, and its reset adds
@@ -12,6 +14,11 @@ discrete state (None for a controller without one). Transitions:
 - in stance, the lift-off (the ground's force on the contact along the normal crosses from
   pushing to pulling) to flight, and the touchdown of another contact (armed once it is
   ``ahead_by`` ahead of the stance contact) with the old stance contact released;
+- with ``model.heel``, in stance the heel's touchdown (its height falls through 0: a plastic
+  impact of the contact and the heel together) to flat, in flat the heel's lift-off (its
+  normal force crosses to pulling) back to stance; the contact's own lift-off in flat (a
+  stance on the heel alone) and a heel that lands before its contact end the run with
+  status ``heel_only``, which the runner does not model;
 - the controller's switches (a law with a discontinuity, e.g. a sgn of a joint rate, is
   written as modes of the controller's state with a guard for each change of it, so that no
   integrator step straddles the discontinuity and the saltation matrix accounts for it);
@@ -28,6 +35,7 @@ positive to negative, +1, 0: either way).
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Hashable, NamedTuple
 
 import numpy as np
@@ -37,17 +45,18 @@ from .description import RobotError, RobotParams
 from . import walker as _walker
 from .walker import _checked_jacobian, _fd, _field_jacobian, WalkerSystem
 
-__all__ = ["RunnerSystem", "RunnerMode", "FLIGHT", "STANCE_PHASE", "PHASES_PER_STEP"]
+__all__ = ["RunnerSystem", "RunnerMode", "FLIGHT", "STANCE_PHASE", "FLAT", "PHASES_PER_STEP"]
 
 FLIGHT = "flight"
 STANCE_PHASE = "stance"
+FLAT = "flat"                 # stance with the contact's heel down too
 #: the phases a runner's step may have (stance, flight and others), each up to
 #: ``limits.max_step_time``: a step's time limit
 PHASES_PER_STEP = 4
 
 
 class RunnerMode(NamedTuple):
-    phase: str                 # "flight" or "stance"
+    phase: str                 # "flight", "stance" or "flat"
     contact: str | None        # the pinned contact's frame in stance
     state: Hashable = None     # the controller's discrete state
 
@@ -79,6 +88,15 @@ class RunnerSystem(WalkerSystem):
         d = params.model
         self.contacts = tuple(dict.fromkeys((d.stance, d.strike)))
         self._frame = {d.stance: b.stance, d.strike: b.strike}   # checked by the model
+        self._heel = {}
+        if d.heel:
+            heels = dict(d.heels)
+            for c in self.contacts:
+                if c not in heels:
+                    raise RobotError(f"{params.source}: model.heels.{c}: missing; allowed: "
+                                     f"the heel frame of each contact ({', '.join(self.contacts)})"
+                                     f" when model.heel is true")
+                self._heel[c] = b._frame(heels[c], f"model.heels.{c}")
         self._modes: dict = {}
         self._enter = getattr(self.controller, "enter", None)
         self._switches = getattr(self.controller, "switches", None)
@@ -109,19 +127,34 @@ class RunnerSystem(WalkerSystem):
         if key.phase == FLIGHT:
             for c in self.contacts:
                 trs.append(self._touchdown(c, None))
+            for c, heel in self._heel.items():
+                trs.append(Transition(Guard(f"heel_first_{c}", self._height(heel), -1),
+                                      status=RunStatus.HEEL_ONLY))
             timeout = RunStatus.NO_TOUCHDOWN
-        elif key.phase == STANCE_PHASE:
+        elif key.phase in (STANCE_PHASE, FLAT):
             if key.contact not in self._frame:
                 raise KeyError(f"unknown contact {key.contact!r} of mode {key}")
-            trs.append(Transition(Guard("liftoff", lambda x: self.normal_force(x, key), -1,
-                                        grad=lambda x: self.normal_force_gradient(x, key)),
-                                  target=self.flight_key))
+            if key.phase == FLAT and key.contact not in self._heel:
+                raise KeyError(f"mode {key}: contact {key.contact!r} has no heel")
+            lift = Transition(Guard("liftoff", lambda x: self.normal_force(x, key), -1,
+                                    grad=lambda x: self.normal_force_gradient(x, key)),
+                              target=self.flight_key)
+            if key.phase == STANCE_PHASE:
+                trs.append(lift)
+                if key.contact in self._heel:
+                    trs.append(self._heel_strike(key.contact))
+            else:
+                trs.append(Transition(
+                    Guard("heel_liftoff", lambda x: self.heel_force(x, key), -1,
+                          grad=lambda x: self.normal_force_gradient(x, key, heel=True)),
+                    target=lambda x: self.key(STANCE_PHASE, key.contact, x)))
+                trs.append(dataclasses.replace(lift, target=None, status=RunStatus.HEEL_ONLY))
             for c in self.contacts:
                 if c != key.contact:
                     trs.append(self._touchdown(c, key.contact))
             timeout = RunStatus.NO_LIFTOFF
         else:
-            raise KeyError(f"unknown phase {key.phase!r}; allowed: flight, stance")
+            raise KeyError(f"unknown phase {key.phase!r}; allowed: flight, stance, flat")
         for name, g, direction, new_state in (self._switches(key) if self._switches else ()):
             trs.append(Transition(
                 Guard(name, lambda x, g=g: float(g(x[:self.nq], x[self.nq:])), direction),
@@ -129,6 +162,33 @@ class RunnerSystem(WalkerSystem):
                     state=ns(x[:self.nq], x[self.nq:]) if callable(ns) else ns)))
         trs.append(Transition(Guard("fall", self.com_height, -1), status=RunStatus.FELL))
         return _Mode(key, self, tuple(trs), p.limits.max_step_time, timeout)
+
+    def _height(self, frame):
+        return lambda x: self.body.height(x[:self.nq], frame)
+
+    def _heel_strike(self, contact: str) -> Transition:
+        """The heel's touchdown in stance on ``contact``: the foot lands flat."""
+        def reset(x):
+            return self.heel_reset(x, contact)
+        return Transition(Guard(f"heel_{contact}", self._height(self._heel[contact]), -1),
+                          target=lambda x: self.key(FLAT, contact, reset(x)), reset=reset,
+                          reset_jacobian=lambda x: _fd(reset, x))
+
+    def heel_reset(self, x, contact: str) -> np.ndarray:
+        """The plastic impact of the heel of ``contact`` with the contact pinned: both stop
+        (the heel along the ground's normal)."""
+        q, v = x[:self.nq], x[self.nq:]
+        v_plus, _ = self.body.plastic_impact(q, v, self._support(
+            RunnerMode(FLAT, contact)))
+        return np.concatenate([q, v_plus])
+
+    def _support(self, key: RunnerMode):
+        """The model's contact spec of a stance mode: the frame, or in flat the frame with
+        the heel held along the ground's normal."""
+        f = self._frame[key.contact]
+        if key.phase == FLAT:
+            return (f, (self._heel[key.contact], self.body.ground.normal[None, :]))
+        return f
 
     def _touchdown(self, contact: str, stance: str | None) -> Transition:
         """The touchdown of ``contact`` (from flight, or from stance on ``stance``, which it
@@ -187,7 +247,7 @@ class RunnerSystem(WalkerSystem):
             a, da_dq, da_dv, da_dtau = self.body.free_acceleration_derivatives(q, v, tau)
         else:
             a, _, da_dq, da_dv, da_dtau, *_ = self.body.pinned_acceleration_derivatives(
-                q, v, tau, self._frame[key.contact])
+                q, v, tau, self._support(key))
         return np.concatenate([v, a]), _field_jacobian(n, da_dq, da_dv, da_dtau,
                                                        self.torques_jacobian(x, key))
 
@@ -201,7 +261,7 @@ class RunnerSystem(WalkerSystem):
         if key.phase == FLIGHT:
             a = self.body.free_acceleration(q, v, tau)
         else:
-            a, _ = self.body.pinned_acceleration(q, v, tau, self._frame[key.contact])
+            a, _ = self.body.pinned_acceleration(q, v, tau, self._support(key))
         return np.concatenate([v, a])
 
     def rhs(self, x) -> np.ndarray:
@@ -209,31 +269,43 @@ class RunnerSystem(WalkerSystem):
         field of a given mode through :meth:`mode_rhs`)."""
         return self.mode_rhs(x, self.stance_key(x))
 
+    def _forces(self, x, key: RunnerMode) -> np.ndarray:
+        q, v = x[:self.nq], x[self.nq:]
+        return self.body.pinned_acceleration(q, v, self.torques(x, key), self._support(key))[1]
+
     def contact_force(self, x, key: RunnerMode | None = None) -> np.ndarray:
-        """(f_x, f_z) of the ground on the stance contact of ``key`` [N] (zero in flight)."""
+        """(f_x, f_z) of the ground on the stance foot of ``key`` [N] (in flat the contact's
+        and the heel's; zero in flight)."""
         key = key or self.stance_key(x)
         if key.phase == FLIGHT:
             return np.zeros(2)
-        q, v = x[:self.nq], x[self.nq:]
-        return self.body.pinned_acceleration(q, v, self.torques(x, key),
-                                             self._frame[key.contact])[1]
+        f = self._forces(x, key)
+        return f[:2] + (f[2] * self.body.ground.normal if key.phase == FLAT else 0.0)
 
     def normal_force(self, x, key: RunnerMode) -> float:
         """The ground's force on the stance contact of ``key`` along the normal [N] (> 0:
         pushing; the lift-off guard)."""
-        return float(self.body.ground.normal @ self.contact_force(x, key))
+        return float(self.body.ground.normal @ self._forces(x, key)[:2])
 
-    def normal_force_gradient(self, x, key: RunnerMode) -> np.ndarray:
-        """d normal_force / dx (2nq,) (the lift-off guard's gradient): analytic, or by
-        :data:`.walker.JACOBIANS` = "fd" the engine's central differences of the guard."""
+    def heel_force(self, x, key: RunnerMode) -> float:
+        """In flat, the ground's normal force on the heel [N] (> 0: pushing)."""
+        return float(self._forces(x, key)[2])
+
+    def normal_force_gradient(self, x, key: RunnerMode, heel: bool = False) -> np.ndarray:
+        """d normal_force / dx (2nq,) (the lift-off guard's gradient; ``heel``: of
+        heel_force): analytic, or by :data:`.walker.JACOBIANS` = "fd" the engine's central
+        differences of the guard."""
+        force = self.heel_force if heel else self.normal_force
         if _walker.JACOBIANS == "fd":
-            return central_differences(lambda y: self.normal_force(y, key), x)[0]
+            return central_differences(lambda y: force(y, key), x)[0]
         n = self.nq
         q, v = x[:n], x[n:]
         *_, df_dq, df_dv, df_dtau = self.body.pinned_acceleration_derivatives(
-            q, v, self.torques(x, key), self._frame[key.contact])
-        nrm = self.body.ground.normal
-        return nrm @ np.hstack([df_dq, df_dv]) + (nrm @ df_dtau) @ self.torques_jacobian(x, key)
+            q, v, self.torques(x, key), self._support(key))
+        row = np.array([0.0, 0.0, 1.0]) if heel else np.zeros(len(df_dq))
+        if not heel:
+            row[:2] = self.body.ground.normal
+        return row @ np.hstack([df_dq, df_dv]) + (row @ df_dtau) @ self.torques_jacobian(x, key)
 
     def touchdown_reset(self, x, contact: str) -> np.ndarray:
         """The plastic impact of ``contact`` (every other contact released), with the
