@@ -68,6 +68,16 @@ GAINS = {"E0": "J", "PE": "N m/J", "P": "N m/m", "D": "N m s/m", "P_Pi": "m/(kg 
          "swing_ankle_deg": "deg"}
 
 
+def _choice(options, name: str, src: str, allowed: dict) -> str:
+    """The option ``controller.NAME`` (the first of ``allowed`` when absent), one of
+    ``allowed`` (value -> meaning), else one error naming them."""
+    value = getattr(options, name, next(iter(allowed)))
+    if value not in allowed:
+        said = "; ".join(f"{v!r} ({m})" for v, m in allowed.items())
+        raise RobotError(f"{src}: controller.{name}: got {value!r}; allowed: {said}")
+    return value
+
+
 def _sign(x: float) -> int:
     return 1 if x >= 0.0 else -1
 
@@ -248,28 +258,20 @@ class RunningLaws:
         self.knee_swing = math.radians(o.swing_knee_deg)
         self.ankle_swing = math.radians(o.swing_ankle_deg)
         self.mass = model.total_mass
-        law = getattr(o, "energy_law", "sgn")
-        if law not in ("sgn", "rate"):
-            raise RobotError(f"{src}: controller.energy_law: got {law!r}; allowed: 'sgn' (the "
-                             f"paper's (7)-(8)) or 'rate' (sgn(q') replaced by q' in rad/s)")
-        self.rate_law = law == "rate"
-        measure = getattr(o, "regulated_energy", "total")
-        if measure not in ("total", "bounce"):
-            raise RobotError(f"{src}: controller.regulated_energy: got {measure!r}; allowed: "
-                             f"'total' (the paper's E) or 'bounce' (E less the CoM's forward "
-                             f"kinetic energy 1/2 m x_G'^2)")
-        self.bounce = measure == "bounce"
-        torso = getattr(o, "torso_law", "pd")
-        if torso not in ("pd", "vpp"):
-            raise RobotError(f"{src}: controller.torso_law: got {torso!r}; allowed: 'pd' (the "
-                             f"pitch PD) or 'vpp' (the ground force through a virtual pivot "
-                             f"point vpp_height above the CoM)")
-        self.vpp = torso == "vpp"
+        self.rate_law = _choice(o, "energy_law", src, {
+            "sgn": "the paper's (7)-(8)", "rate": "sgn(q') replaced by q' in rad/s"}) == "rate"
+        self.bounce = _choice(o, "regulated_energy", src, {
+            "total": "the paper's E",
+            "bounce": "E less the CoM's forward kinetic energy 1/2 m x_G'^2"}) == "bounce"
+        self.vpp = _choice(o, "torso_law", src, {
+            "pd": "the pitch PD",
+            "vpp": "the ground force aimed at a virtual pivot point above the CoM"}) == "vpp"
         if self.vpp and not isinstance(getattr(o, "vpp_height", None), float):
             raise RobotError(f"{src}: controller.vpp_height: missing; allowed: a number in m "
                              f"(the virtual pivot point above the CoM, along the torso)")
         # the trailing leg's hip in flight: 'swing' (the swing PD) or 'damp' (damping only)
-        self.flight_trailing_hip = getattr(o, "flight_trailing_hip", "swing")
+        self.flight_trailing_hip = _choice(o, "flight_trailing_hip", src, {
+            "swing": "the swing hip PD", "damp": "damping only"})
 
     # ------------------------------------------------------------------ signals
     def energy(self, q, v, stance: str = "l") -> float:
