@@ -35,8 +35,8 @@ def main(argv=None) -> int:
     guess = None
     if a.guess is not None:
         rec = json.loads(a.guess.read_text())
-        rec = rec.get("best", rec)
-        if "touchdown_state" not in rec:
+        rec = rec.get("best") or rec
+        if not isinstance(rec, dict) or "touchdown_state" not in rec:
             ap.error(f"{a.guess}: touchdown_state: missing; allowed: an orbit's or a tune's "
                      f"JSON record")
         guess = rec["touchdown_state"]

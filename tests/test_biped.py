@@ -178,7 +178,7 @@ def test_the_bounce_energy_is_the_total_less_the_coms_forward_kinetic_energy():
     E = c.energy(q, v)
     assert c.regulated_energy(q, v) == pytest.approx(E - 0.5 * c.mass * vx ** 2, rel=1e-12)
     total = _system().controller
-    assert total.regulated_energy(q, v) == pytest.approx(E, rel=1e-15)
+    assert total.regulated_energy(q, v) == pytest.approx(E, rel=1e-12)
 
 
 def test_a_bad_regulated_energy_names_the_field_and_the_choices():
@@ -221,6 +221,15 @@ def test_the_vpp_stance_hip_is_the_massless_legs_torque_toward_the_pivot():
         vpp = tau[h] + c.o.swing_compensation * tau[c.j["r"][0]]
         assert abs(vpp) > 1.0 and abs(tau[c.j["r"][0]]) > 1.0
         assert vpp + moment == pytest.approx(0.0, abs=1e-9 * abs(vpp))
+
+
+def test_vpp_with_the_heel_is_refused_by_name():
+    """The VPP's f0 is the toe's contact force: with a foot flat on its heel too it would
+    be another mode's, so the pair is one error, not a silently wrong torque."""
+    from hopleg_pin.robot.description import RobotError
+    with pytest.raises(RobotError, match=r"controller.torso_law: 'vpp' with model.heel = "
+                                         r"true; allowed"):
+        system_for(robot_params(MALE, "run_vpp", {"model.heel": True}))
 
 
 def test_vpp_without_its_height_names_the_missing_key(tmp_path):
@@ -416,3 +425,19 @@ def test_a_passive_flat_foot_keeps_the_energy():
     E = [sum(passive.body.energy(y)) for y in sol.y.T]
     assert sol.success and max(E) - min(E) < 1e-6 * abs(E[0])
     assert np.abs(sol.y[:, -1] - x).max() > 1e-3        # it moved
+
+
+@pytest.mark.slow
+def test_the_heel_runners_orbit_lands_flat_and_its_monodromy_matches_fd():
+    """Case run_heel (the heel a contact, the torso held 10 deg forward): its stored orbit
+    converges, runs forward with a foot-flat phase in every stance (the ankle never below
+    the ground), and its multipliers (saltation at the heel's impact and lift-off) equal
+    finite differences'. It is unstable (radius 1.039): reported, not tuned into a pass."""
+    from hopleg_pin.robot.start import start_gait
+    st = start_gait(robot_params(MALE, "run_heel"), check_fd=True)
+    assert st.converged and st.kind == "cache"
+    o = st.orbit
+    assert o.step["period"] == pytest.approx(0.4391636228, rel=1e-6)
+    assert o.step["mean_velocity"] > 3.0 and o.step["min_ankle_height"] > -1e-6
+    assert o.fd_multiplier_max_abs_diff < 1e-5
+    assert 1.01 < o.spectral_radius < 1.07

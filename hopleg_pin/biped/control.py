@@ -266,6 +266,10 @@ class RunningLaws:
         self.vpp = _choice(o, "torso_law", src, {
             "pd": "the pitch PD",
             "vpp": "the ground force aimed at a virtual pivot point above the CoM"}) == "vpp"
+        if self.vpp and model.params.model.heel:
+            # its f0 is the toe's contact force; a foot flat on the heel too is another mode
+            raise RobotError(f"{src}: controller.torso_law: 'vpp' with model.heel = true; "
+                             f"allowed: 'vpp' with the toe alone (model.heel = false) or 'pd'")
         if self.vpp and not isinstance(getattr(o, "vpp_height", None), float):
             raise RobotError(f"{src}: controller.vpp_height: missing; allowed: a number in m "
                              f"(the virtual pivot point above the CoM, along the torso)")

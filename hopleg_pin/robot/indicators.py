@@ -30,7 +30,8 @@ def step_record(system, run: HybridRun, x_plus) -> dict:
     """The record of one step: from the post-strike state ``x_plus`` to the run's strike.
     A runner's adds ``flight_time`` and ``stance_time`` (s), ``duty_factor`` (stance time
     over the step's period), ``peak_normal_force`` (N) and ``peak_normal_force_bw`` (in body
-    weights); its ``min_normal_force`` is over the stance arcs."""
+    weights); its ``min_normal_force`` is over the stance arcs (in a foot-flat arc, of the
+    whole foot: the contact's and the heel's together)."""
     b = system.body
     n = b.nq
     x_plus = np.asarray(x_plus, dtype=float)
