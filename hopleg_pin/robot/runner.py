@@ -209,7 +209,7 @@ class RunnerSystem(WalkerSystem):
 
         def reset(x):
             return self.touchdown_reset(x, contact)
-        return Transition(Guard(name, lambda x: b.height(x[:self.nq], frame), -1, when=when),
+        return Transition(Guard(name, self._height(frame), -1, when=when),
                           target=lambda x: self.stance_key(reset(x), after), reset=reset,
                           reset_jacobian=lambda x: _fd(reset, x))
 
@@ -282,14 +282,24 @@ class RunnerSystem(WalkerSystem):
         f = self._forces(x, key)
         return f[:2] + (f[2] * self.body.ground.normal if key.phase == FLAT else 0.0)
 
+    def _force_row(self, key: RunnerMode, heel: bool) -> np.ndarray:
+        """The row that takes the model's contact forces of ``key`` to the normal force on
+        the contact (or, ``heel``, on the heel in flat)."""
+        row = np.zeros(3 if key.phase == FLAT else 2)
+        if heel:
+            row[2] = 1.0
+        else:
+            row[:2] = self.body.ground.normal
+        return row
+
     def normal_force(self, x, key: RunnerMode) -> float:
         """The ground's force on the stance contact of ``key`` along the normal [N] (> 0:
         pushing; the lift-off guard)."""
-        return float(self.body.ground.normal @ self._forces(x, key)[:2])
+        return float(self._force_row(key, False) @ self._forces(x, key))
 
     def heel_force(self, x, key: RunnerMode) -> float:
         """In flat, the ground's normal force on the heel [N] (> 0: pushing)."""
-        return float(self._forces(x, key)[2])
+        return float(self._force_row(key, True) @ self._forces(x, key))
 
     def normal_force_gradient(self, x, key: RunnerMode, heel: bool = False) -> np.ndarray:
         """d normal_force / dx (2nq,) (the lift-off guard's gradient; ``heel``: of
@@ -302,9 +312,7 @@ class RunnerSystem(WalkerSystem):
         q, v = x[:n], x[n:]
         *_, df_dq, df_dv, df_dtau = self.body.pinned_acceleration_derivatives(
             q, v, self.torques(x, key), self._support(key))
-        row = np.array([0.0, 0.0, 1.0]) if heel else np.zeros(len(df_dq))
-        if not heel:
-            row[:2] = self.body.ground.normal
+        row = self._force_row(key, heel)
         return row @ np.hstack([df_dq, df_dv]) + (row @ df_dtau) @ self.torques_jacobian(x, key)
 
     def touchdown_reset(self, x, contact: str) -> np.ndarray:
