@@ -398,3 +398,33 @@ def test_a_period_doubling_beside_an_event_change_is_located_on_its_own_side():
     assert pd.located and abs(pd.value - (p_star + 0.1)) < 1e-6, pd.value - p_star - 0.1
     assert pd.bracket == (0.3, 0.9)
     assert bifs[BifurcationType.EVENT_CHANGE].located
+
+
+def test_a_margin_through_zero_is_located_on_the_branch_with_its_feasible_side():
+    """x -> x + p - x^2 walked down from p = 1 on x = sqrt(p); the margin x - 0.5 (>= 0
+    feasible) passes zero at p = 0.25, between two grid points; a margin that stays positive
+    gives no crossing."""
+    from hopleg_pin.analysis import locate_limit_crossings
+
+    def F(u, p):
+        return np.array([p - u[0] ** 2]), np.array([[-2.0 * u[0]]])
+
+    def hook(u, p):
+        return PointInfo((complex(1 - 2 * u[0]),), data=float(u[0]))
+
+    res = pseudo_arclength(F, np.array([1.0]), 1.0, hook=hook, direction=-1,
+                           bounds=(0.1, 1.0), targets=np.arange(0.1, 1.0, 0.2), ds=0.2,
+                           ds_max=0.3)
+    solver = BranchSolver(F, hook=hook)
+    pts = [BranchPoint.of(q) for q in res.points]
+    assert all(isinstance(q.data, float) for q in pts)
+
+    def margins(x):
+        return {"x_above_half": x - 0.5, "x_positive": x}
+
+    (c,) = locate_limit_crossings(pts, solver, margins)
+    assert c.name == "x_above_half" and c.located
+    assert abs(c.value - 0.25) < 1e-6
+    assert c.bracket[1] < 0.25 < c.bracket[0]               # walked downwards
+    assert c.feasible_side == "above" and c.evaluations > 0
+    assert c.to_dict()["feasible_side"] == "above"

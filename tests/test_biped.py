@@ -429,15 +429,19 @@ def test_a_passive_flat_foot_keeps_the_energy():
 
 @pytest.mark.slow
 def test_the_heel_runners_orbit_lands_flat_and_its_monodromy_matches_fd():
-    """Case run_heel (the heel a contact, the torso held 10 deg forward): its stored orbit
-    converges, runs forward with a foot-flat phase in every stance (the ankle never below
-    the ground), and its multipliers (saltation at the heel's impact and lift-off) equal
-    finite differences'. It is unstable (radius 1.039): reported, not tuned into a pass."""
+    """Case run_heel (the heel a contact, the torso held 10 deg forward, foot placement
+    P = 700 N m/m): its stored orbit converges, runs forward with a foot-flat phase in every
+    stance (the ankle never below the ground, the swing toe above it: feasible), its
+    multipliers (saltation at the heel's impact and lift-off) equal finite differences',
+    and it is stable (radius 0.943, a real multiplier near -1)."""
+    from hopleg_pin.robot.feasibility import is_feasible
     from hopleg_pin.robot.start import start_gait
-    st = start_gait(robot_params(MALE, "run_heel"), check_fd=True)
+    p = robot_params(MALE, "run_heel")
+    st = start_gait(p, check_fd=True)
     assert st.converged and st.kind == "cache"
     o = st.orbit
-    assert o.step["period"] == pytest.approx(0.4391636228, rel=1e-6)
+    assert o.step["period"] == pytest.approx(0.4806640623, rel=1e-6)
     assert o.step["mean_velocity"] > 3.0 and o.step["min_ankle_height"] > -1e-6
+    assert o.step["min_swing_toe_height"] > 0.05 and is_feasible(p, o.step)
     assert o.fd_multiplier_max_abs_diff < 1e-5
-    assert 1.01 < o.spectral_radius < 1.07
+    assert 0.90 < o.spectral_radius < 0.98

@@ -258,6 +258,8 @@ def test_a_section_event_that_never_happens_within_the_time_limit_is_a_status():
      ["model.start_steps", ">= 1"]),
     ((('controller = "none"', 'controller = "none"\nindicators = "math:pi"'),),
      ["model.indicators", "not a function"]),
+    ((('section = "heel_strike"', 'section = "heel_strike"\nfeasible = { min_strike_height '
+                                  '= "low" }'),), ["model.feasible", "'low'"]),
     ((("hip = 10.0", "hips = 10.0"),), ["model.mass", "'hips'", "leg_1"]),
     ((("hip = 10.0", "hip = -1.0"),), ["model.mass.hip", ">= 0 kg"]),
     ((("hip = 10.0", 'hip = "ten"'),), ["model.mass.hip", "'ten'"]),
@@ -415,3 +417,34 @@ def test_the_robot_sweep_jumps_where_a_walk_stops_short(monkeypatch):
     assert sorted(round(v, 9) for v in grid) == [-5.0 + 0.25 * k for k in range(8)]
     pd = [b for b in sw.bifurcations if b["type"] == "period_doubling"]
     assert len(pd) == 1 and pd[0]["value"] == pytest.approx(-4.390898, abs=1e-5)
+
+
+def test_the_sweep_locates_where_a_declared_feasibility_bound_is_crossed():
+    """A bound on the compass gait's scuffing depth (``model.feasible``), set between its
+    values at two slopes: the sweep marks each point and locates the crossing on the
+    branch, where a gait solved afresh meets the bound (to the tolerance the margins are
+    shifted by); an indicator the steps lack is one error naming the key."""
+    import dataclasses as dc
+    from hopleg_pin.robot import sweep as rs
+    from hopleg_pin.robot.feasibility import FEASIBILITY_TOL, margins
+    p = _at(COMPASS, -3.0)
+    st = start_gait(p)
+    free = rs.sweep_gait(p, "ground.slope_deg", -3.5, -3, 0.25, st.orbit.touchdown_state)
+    assert all(q.feasible is None for q in free.points) and not free.feasibility_limits
+    depth = {round(q.value, 6): q.step["min_strike_height"] for q in free.points}
+    assert depth[-3.5] < depth[-3.25] < depth[-3.0]          # steeper: deeper scuffing
+    bound = 0.5 * (depth[-3.5] + depth[-3.25])
+    q = dc.replace(p, model=dc.replace(p.model, feasible=(("min_strike_height", bound),)))
+    sw = rs.sweep_gait(q, "ground.slope_deg", -3.5, -3, 0.25, st.orbit.touchdown_state)
+    assert [(round(x.value, 6), x.feasible) for x in sw.points] == [
+        (-3.5, False), (-3.25, True), (-3.0, True)]
+    (c,) = sw.feasibility_limits
+    assert c["located"] and c["name"] == "min_strike_height" and c["feasible_side"] == "above"
+    assert -3.5 < c["value"] < -3.25
+    assert sw.summary()["feasible_stable_values"] == [x.value for x in sw.points[1:]]
+    g = start_gait(replace_path(q, "ground.slope_deg", c["value"]),
+                   guess=st.orbit.touchdown_state).orbit
+    assert margins(q, g.step)["min_strike_height"] == pytest.approx(-FEASIBILITY_TOL, abs=5e-8)
+    bad = dc.replace(p, model=dc.replace(p.model, feasible=(("no_such", 0.0),)))
+    with pytest.raises(RobotError, match=r"model\.feasible\.no_such.*allowed: .*period"):
+        margins(bad, g.step)

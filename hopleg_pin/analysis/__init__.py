@@ -3,7 +3,7 @@
 Saltation matrices, monodromy (variational and finite-difference), Poincare projection, Floquet
 multipliers with trivial ones identified by matching, damped Newton shooting, the one
 continuation walker (pseudo-arclength) and the location and classification of bifurcations
-along its branches. These modules see only arrays, callables and the run records of
+along its branches, and where a branch leaves a feasible region. These modules see only arrays, callables and the run records of
 :mod:`hopleg_pin.hybrid.engine`, so they are tested on toy systems with known answers.
 """
 
@@ -11,6 +11,7 @@ from .arclength import (ArclengthPoint, ArclengthResult, ArclengthStatus, Branch
                         CorrectorStatus, PointKind, grid_values, pseudo_arclength)
 from .bifurcation import (Bifurcation, BifurcationType, BranchPoint, PointInfo,
                           locate_bifurcations, spectral_radius)
+from .limits import LimitCrossing, locate_limit_crossings
 from .floquet import FloquetResult, TrivialMultiplier, floquet, match_multipliers
 from .monodromy import fd_monodromy, monodromy_from_run, poincare_jacobian
 from .saltation import GrazingError, saltation_matrix
@@ -26,5 +27,5 @@ __all__ = [
     "BranchSolver", "CorrectorStatus", "PointKind",
     "locate_bifurcations", "Bifurcation", "BifurcationType", "BranchPoint", "PointInfo",
     "spectral_radius", "SectionProblem", "SectionBranch", "stopped_short", "jump_beyond",
-    "MAX_JUMPS", "MAX_EXTRA",
+    "MAX_JUMPS", "MAX_EXTRA", "LimitCrossing", "locate_limit_crossings",
 ]

@@ -77,13 +77,14 @@ class BranchPoint:
     dp_ds: float | None = None
     multipliers: tuple[complex, ...] = ()
     times: tuple[float, ...] = ()    # of the signature's events (s), where known
+    data: object = None              # the hook's PointInfo.data
 
     @classmethod
     def of(cls, pt: ArclengthPoint) -> "BranchPoint":
         info: PointInfo = pt.info
         return cls(pt.p, pt.u, info.spectral_radius, tuple(info.signature),
                    None if pt.tangent is None else float(pt.tangent[-1]),
-                   tuple(info.multipliers), tuple(info.times))
+                   tuple(info.multipliers), tuple(info.times), info.data)
 
 
 @dataclass(frozen=True)

@@ -60,7 +60,9 @@ def gait_summary(res, p, start) -> dict:
             out.update(stride_multipliers=_z(z * z for z in res.nontrivial),
                        stride_spectral_radius=res.spectral_radius ** 2)
     if res.step is not None:
+        from ..robot.feasibility import feasibility_record
         out.update(res.step)
+        out.update(feasibility_record(p, res.step))
     if res.fd_multipliers is not None:
         out.update(fd_multipliers=_z(res.fd_multipliers),
                    fd_multiplier_max_abs_diff=res.fd_multiplier_max_abs_diff)
@@ -121,6 +123,10 @@ def orbit(args) -> int:
         rows += [("lowest strike contact (scuffing)", "min_strike_height", "m")]
     for name, key, unit in rows:
         print(f"  {name:34s} {s[key]:12.6g} {unit}")
+    for name, f in s.get("feasibility", {}).items():
+        print(f"  {name:34s} {f['value']:12.6g} (feasible: >= {f['bound']:g})")
+    if s.get("feasible") is not None:
+        print(f"feasible: {'yes' if s['feasible'] else 'no'} (model.feasible)")
     from .orbit import print_multipliers, stability_line
     print(stability_line(s["stable"], s["spectral_radius"]))
     print_multipliers(s, "nontrivial multipliers (the return map's):")
@@ -208,15 +214,20 @@ def sweep(args) -> int:
     s = dict(res.summary(), status="completed", robot=p.model.name, route=st.route)
     if _written(s, out, "sweep.json", args.json):
         return 0
-    print(f"{args.param:>18s} {'radius':>9s} {'stable':>6s} {'period[s]':>10s} "
-          f"{'length[m]':>10s} {'speed[m/s]':>10s}")
+    print(f"{args.param:>18s} {'radius':>9s} {'stable':>6s} {'feasible':>8s} "
+          f"{'period[s]':>10s} {'length[m]':>10s} {'speed[m/s]':>10s}")
+    yes_no = {True: "yes", False: "no", None: "-"}
     for q in res.points:
-        print(f"{q.value:18.6g} {q.spectral_radius:9.5f} {'yes' if q.stable else 'no':>6s} "
-              f"{q.step['period']:10.5f} {q.step['step_length']:10.5f} "
-              f"{q.step['speed']:10.5f}")
+        print(f"{q.value:18.6g} {q.spectral_radius:9.5f} {yes_no[q.stable]:>6s} "
+              f"{yes_no[q.feasible]:>8s} {q.step['period']:10.5f} "
+              f"{q.step['step_length']:10.5f} {q.step['speed']:10.5f}")
     for b in res.bifurcations:
         print(f"bifurcation: {b['type']} at {args.param} = {b['value']:.7g} "
               f"({'located' if b['located'] else 'bracketed'}, walking {b['direction']})")
+    for c in res.feasibility_limits:
+        print(f"feasibility: {c['name']} through its bound at {args.param} = "
+              f"{c['value']:.7g} ({'located' if c['located'] else 'bracketed'}; feasible "
+              f"{c['feasible_side']} it)")
     return 0
 
 

@@ -35,7 +35,8 @@ def params_digest(p: RobotParams) -> str:
              limits=dataclasses.asdict(p.limits),
              controller=dataclasses.asdict(p.controller) if p.controller is not None
              else None)
-    for key in ("orbits", "meshes"):       # where orbits are stored and how they are drawn
+    # where orbits are stored, how they are drawn and judged: none changes an orbit
+    for key in ("orbits", "meshes", "feasible"):
         d["model"].pop(key, None)
     if not d["model"].get("heel"):         # heels that are no contacts change no orbit
         d["model"].pop("heel", None)

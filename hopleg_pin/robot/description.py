@@ -123,6 +123,11 @@ class RobotDescription:
                     default=False)
     heels: tuple[tuple[str, str], ...] = _m(
         "the heel frame of each stance contact (e.g. toe_l = \"ankle_point_l\")", default=())
+    feasible: tuple[tuple[str, float], ...] = _m(
+        "what makes a gait physically feasible: a table of indicator = lower bound (in the "
+        "indicator's unit, e.g. min_swing_toe_height = 0.0 m); a gait is feasible where every "
+        "named indicator of its steps is at least its bound (hopleg_pin.robot.feasibility)",
+        default=())
     meshes: Any = _m("links drawn with example-robot-data's human meshes by hopleg view: a "
                      "table of link = part or { part, to, from, rgba } (hopleg_pin.viz.human; "
                      "checked when drawn)", default=None)
@@ -335,6 +340,17 @@ def _labels(table: Any, src: str, key: str = "model.contact_labels",
     return tuple(table.items())
 
 
+def _bounds(table: Any, src: str) -> tuple[tuple[str, float], ...]:
+    if table is None:
+        return ()
+    if not isinstance(table, Mapping) or not all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+            for v in table.values()):
+        raise RobotError(f"{src}: model.feasible: got {table!r}; allowed: a table of "
+                         f"indicator = finite lower bound (e.g. min_swing_toe_height = 0.0)")
+    return tuple((k, float(v)) for k, v in table.items())
+
+
 def _flag(value: Any, key: str, src: str) -> bool:
     if not isinstance(value, bool):
         raise RobotError(f"{src}: {key}: got {value!r}; allowed: true or false")
@@ -395,6 +411,7 @@ def robot_from_dict(data: Mapping, source: str) -> RobotParams:
         orbits=m.get("orbits", ""), contact_labels=_labels(m.get("contact_labels"), source),
         heel=_flag(m.get("heel", False), "model.heel", source),
         heels=_labels(m.get("heels"), source, "model.heels", 'toe_l = "ankle_point_l"'),
+        feasible=_bounds(m.get("feasible"), source),
         meshes=_meshes(m.get("meshes"), source),
         **dict(zip(("mass", "mass_links"), _mass(m.get("mass"), source))))
     for key in ("controller", "section", "indicators", "orbits"):

@@ -8,7 +8,8 @@ leg's :class:`~hopleg_pin.studies.continuation.OrbitBranch` is the leg's.
 ``sweep_gait(params, "ground.slope_deg", -5, -3, 0.25, guess)`` walks from the parameter's
 own value both ways over the grid ``value0 + k step`` within [lo, hi], going on past a
 bifurcation (the period-one gait after its first period doubling is unstable, and the walk
-follows it), and locates every stability change on the branch.
+follows it), and locates every stability change on the branch, and every crossing of a
+bound of the description's ``model.feasible`` (:mod:`.feasibility`).
 """
 
 from __future__ import annotations
@@ -21,9 +22,11 @@ import numpy as np
 
 from ..analysis import (MAX_EXTRA, MAX_JUMPS, ArclengthPoint, ArclengthStatus, BranchPoint,
                         BranchSolver, PointInfo, PointKind, SectionBranch, SimulationFailed,
-                        grid_values, locate_bifurcations, pseudo_arclength, stopped_short)
+                        grid_values, locate_bifurcations, locate_limit_crossings,
+                        pseudo_arclength, stopped_short)
 from ..config import get_path, replace_path
 from .description import RobotParams
+from .feasibility import FEASIBILITY_TOL, is_feasible, margins
 from .indicators import indicator_function
 from .orbit import WalkerOrbitProblem, nontrivial_of, orbit_problem, section_multipliers
 
@@ -69,9 +72,10 @@ class GaitPoint:
     step: dict
     state: tuple
     kind: str = "grid"
+    feasible: bool | None = None     # by the description's model.feasible (None: no rule)
 
     def to_dict(self) -> dict:
-        return dict(value=self.value, stable=self.stable,
+        return dict(value=self.value, stable=self.stable, feasible=self.feasible,
                     spectral_radius=self.spectral_radius,
                     multipliers=[[z.real, z.imag] for z in self.multipliers],
                     state=list(self.state), kind=self.kind, **self.step)
@@ -84,19 +88,29 @@ class GaitSweep:
     points: tuple[GaitPoint, ...]
     ends: dict
     bifurcations: tuple[dict, ...] = field(default_factory=tuple)
+    feasibility_limits: tuple[dict, ...] = field(default_factory=tuple)
 
     def summary(self) -> dict:
         return dict(parameter=self.path, start_value=self.start_value,
                     points=[p.to_dict() for p in self.points], ends=dict(self.ends),
                     bifurcations=list(self.bifurcations),
-                    stable_values=[p.value for p in self.points if p.stable])
+                    stable_values=[p.value for p in self.points if p.stable],
+                    feasibility_limits=list(self.feasibility_limits),
+                    feasible_stable_values=[p.value for p in self.points
+                                            if p.stable and p.feasible])
 
 
-def _point(pt, kind) -> GaitPoint:
+def _point(pt, kind, params: RobotParams) -> GaitPoint:
     state, rec = pt.info.data
     r = pt.info.spectral_radius
     return GaitPoint(float(pt.p), r < 1.0, float(r), tuple(pt.info.multipliers), rec,
-                     tuple(float(v) for v in state), kind)
+                     tuple(float(v) for v in state), kind, is_feasible(params, rec))
+
+
+def _margins(params: RobotParams):
+    """PointInfo.data -> the feasibility margins, shifted by the tolerance so that a bound
+    met to within it is no crossing (a heel held on the ground is at 0 +- round-off)."""
+    return lambda data: {k: m + FEASIBILITY_TOL for k, m in margins(params, data[1]).items()}
 
 
 def sweep_gait(params: RobotParams, path: str, lo: float, hi: float, step: float, guess, *,
@@ -123,7 +137,7 @@ def sweep_gait(params: RobotParams, path: str, lo: float, hi: float, step: float
         if counts is not None:
             counts(min(done[0], len(grid)), len(grid))
     count()                          # the bar knows its total (and ETA) from the start
-    ends, bifs = {}, []
+    ends, bifs, limits = {}, [], []
     start_pt = None
     for name, sign in (("down", -1), ("up", +1)):
         eps = 1e-9 * max(1.0, abs(v0))
@@ -187,8 +201,13 @@ def sweep_gait(params: RobotParams, path: str, lo: float, hi: float, step: float
             d["direction"] = name
             bifs.append(d)
             say(f"{path}: {name}: {b.type.value} at {b.value:.7g}")
-    ordered = [_point(q, q.kind.value) for q in reversed(points["down"])]
+        if params.model.feasible:
+            for c in locate_limit_crossings([BranchPoint.of(q) for q in pts], solver,
+                                            _margins(params)):
+                limits.append(dict(c.to_dict(), direction=name))
+                say(f"{path}: {name}: {c.name} through its bound at {c.value:.7g}")
+    ordered = [_point(q, q.kind.value, params) for q in reversed(points["down"])]
     if start_pt is not None:
-        ordered.append(_point(start_pt, "start"))
-    ordered += [_point(q, q.kind.value) for q in points["up"]]
-    return GaitSweep(path, v0, tuple(ordered), ends, tuple(bifs))
+        ordered.append(_point(start_pt, "start", params))
+    ordered += [_point(q, q.kind.value, params) for q in points["up"]]
+    return GaitSweep(path, v0, tuple(ordered), ends, tuple(bifs), tuple(limits))

@@ -47,13 +47,14 @@ def _spine(config, case, overrides, x_path, x_range, guess) -> dict:
 
 def _summary_points(summary: dict):
     """A sweep summary's points as objects with ``value`` and ``stable`` (branch order)."""
-    return [_P(q["value"], q["stable"]) for q in summary["points"]]
+    return [_P(q["value"], q["stable"], q.get("feasible")) for q in summary["points"]]
 
 
 @dataclass(frozen=True)
 class _P:
     value: float
     stable: bool
+    feasible: bool | None = None     # None: the description names no rule
 
 
 @dataclass(frozen=True)
@@ -67,8 +68,11 @@ class GaitMap:
         cols = []
         for c in self.columns:
             s = c["sweep"]
-            cols.append(dict(x=c["x"], stable_ranges=ranges_where(_summary_points(s),
-                                                                   lambda q: q.stable),
+            pts = _summary_points(s)
+            cols.append(dict(x=c["x"], stable_ranges=ranges_where(pts, lambda q: q.stable),
+                             feasible_stable_ranges=ranges_where(
+                                 pts, lambda q: q.stable and q.feasible is True),
+                             feasibility_limits=s.get("feasibility_limits", []),
                              bifurcations=s["bifurcations"], ends=s["ends"],
                              points=s["points"]))
         return dict(x_path=self.x_path, y_path=self.y_path, spine=self.spine, columns=cols)
@@ -218,17 +222,20 @@ def gait_map(config: str, case: str | None, overrides: Mapping[str, float] | Non
 
 def render_gait_map(m: GaitMap) -> str:
     """The map as text: one row per y grid value (top = largest), one column per x value;
-    ``o`` stable, ``x`` unstable, blank: no gait found there."""
+    ``#`` stable and feasible (the description's ``model.feasible``), ``o`` stable, ``x``
+    unstable, blank: no gait found there."""
     pts = {}
     for c in m.columns:
         for q in c["sweep"]["points"]:
             if q["kind"] in ("grid", "start"):
-                pts.setdefault((c["x"], round(q["value"], 9)), q["stable"])
+                mark = ("#" if q.get("feasible") else "o") if q["stable"] else "x"
+                pts.setdefault((c["x"], round(q["value"], 9)), mark)
     ys = sorted({y for _, y in pts}, reverse=True)
     xs = [c["x"] for c in m.columns]
     lines = [f"{m.y_path:>18s} | " + " ".join(f"{x:>6g}" for x in xs)]
     for y in ys:
-        cells = ["o" if pts[(x, y)] else "x" if (x, y) in pts else " " for x in xs]
+        cells = [pts.get((x, y), " ") for x in xs]
         lines.append(f"{y:>18g} | " + " ".join(f"{ch:>6s}" for ch in cells))
-    lines.append(f"{'':>18s}   {m.x_path} ->   (o stable, x unstable, blank: no gait)")
+    lines.append(f"{'':>18s}   {m.x_path} ->   (# stable and feasible, o stable, x unstable, "
+                 f"blank: no gait)")
     return "\n".join(lines)
