@@ -513,9 +513,34 @@ class RunningLaws:
         return (_sign(v[a]), _sign(v[k]))
 
     def switches(self, mode):
+        """A sign flips where its joint's rate crosses zero; where the law brakes (E > E0)
+        and can hold the joint, it is held instead (the sign 0: :meth:`holds`)."""
         if mode.phase == "flight" or self.rate_law:
             return []
         _, k, a = self.j[self.side_of[mode.contact]]
         sa, sk = mode.state
-        return [("switch_ankle", lambda q, v: v[a], -sa, (-sa, sk)),
-                ("switch_knee", lambda q, v: v[k], -sk, (sa, -sk))]
+        out = []
+        if sa != 0:
+            out.append(("switch_ankle", lambda q, v: v[a], -sa, (-sa, sk), (0, sk)))
+        if sk != 0:
+            out.append(("switch_knee", lambda q, v: v[k], -sk, (sa, -sk), (sa, 0)))
+        return out
+
+    def holds(self, mode):
+        """The stance joints of sign 0, held still: the sgn law brakes like dry friction
+        with P_E (E - E0) at most (the bound, N m), and the joint moves again where the
+        holding torque reaches it."""
+        if mode.phase == "flight" or self.rate_law or 0 not in mode.state:
+            return []
+        s = self.side_of[mode.contact]
+        _, k, a = self.j[s]
+        sa, sk = mode.state
+
+        def bound(q, v):
+            return self.o.PE * (self._regulated(_At(q, v, False), s) - self.o.E0)
+        out = []
+        if sa == 0:
+            out.append(("ankle", a, bound, lambda sign: (sign, mode.state[1])))
+        if sk == 0:
+            out.append(("knee", k, bound, lambda sign: (mode.state[0], sign)))
+        return out

@@ -28,9 +28,22 @@ The controller of a runner is a class built as ``Class(model)`` (a
 :class:`~.model.RigidModel`) with ``torques(q, v, mode) -> (nq,)`` in the URDF's joint order
 (N m or N), where ``mode`` is the :class:`RunnerMode`; optionally ``enter(q, v, phase,
 contact)`` the state it starts a mode in (default None) and ``switches(mode)``, a sequence of
-``(name, g(q, v) -> float, direction, new_state)``: the mode's state becomes ``new_state``
-(or ``new_state(q, v)`` if it is callable) where g crosses zero in ``direction`` (-1: from
-positive to negative, +1, 0: either way).
+``(name, g(q, v) -> float, direction, new_state[, held_state])``: the mode's state becomes
+``new_state`` (or ``new_state(q, v)`` if it is callable) where g crosses zero in
+``direction`` (-1: from positive to negative, +1, 0: either way).
+
+**Held joints** (a Filippov sliding mode of a discontinuous law: a sgn law that brakes like
+dry friction can stop a joint and hold it). A switch with a ``held_state`` goes there instead
+when the law can hold the joint: the controller's ``holds(mode)`` lists, for a mode's state,
+the joints it holds still as ``(name, joint, bound(q, v) -> float, released(sign) ->
+state)``; in such a mode the controller's torque at ``joint`` is replaced by the holding
+torque u that keeps the joint's acceleration zero (the accelerations are affine in the
+torques, so u is one linear solve), and the mode is entered only where |u| < bound (N m or
+N). The hold ends where |u| reaches the bound (``NAME_release``): the joint moves the way
+the other torques push it, ``released(-1)`` where u reached +bound, ``released(+1)`` at
+-bound, and the law's torque is continuous there. Without ``holds`` a switch that is
+re-crossed at once ends the run with status ``sliding``. A held mode's torques are
+differenced (their Jacobian: central differences through the holding solve).
 """
 
 from __future__ import annotations
@@ -155,11 +168,13 @@ class RunnerSystem(WalkerSystem):
             timeout = RunStatus.NO_LIFTOFF
         else:
             raise KeyError(f"unknown phase {key.phase!r}; allowed: flight, stance, flat")
-        for name, g, direction, new_state in (self._switches(key) if self._switches else ()):
+        for name, g, direction, new_state, *held in (self._switches(key) if self._switches
+                                                      else ()):
             trs.append(Transition(
                 Guard(name, lambda x, g=g: float(g(x[:self.nq], x[self.nq:])), direction),
-                target=lambda x, ns=new_state: key._replace(
-                    state=ns(x[:self.nq], x[self.nq:]) if callable(ns) else ns)))
+                target=lambda x, ns=new_state, hs=held[0] if held else None:
+                self._after_switch(x, key, ns, hs)))
+        trs += self._releases(key)
         trs.append(Transition(Guard("fall", self.com_height, -1), status=RunStatus.FELL))
         return _Mode(key, self, tuple(trs), p.limits.max_step_time, timeout)
 
@@ -215,15 +230,95 @@ class RunnerSystem(WalkerSystem):
 
     # ------------------------------------------------------------------ the laws
     def torques(self, x, mode: RunnerMode | None = None) -> np.ndarray:
+        """The joint torques in ``mode``: the controller's, with a held joint's replaced by
+        its holding torque."""
         if self.controller is None:
             return np.zeros(self.nq)
         if mode is None:
             mode = self.stance_key(x)
-        tau = np.asarray(self.controller.torques(x[:self.nq], x[self.nq:], mode), dtype=float)
+        tau = self._law_torques(x, mode)
+        holds = self.holds(mode)
+        if holds:
+            tau[[h[1] for h in holds]] += self._holding(x, mode, tau, holds)
+        return tau
+
+    def _law_torques(self, x, mode: RunnerMode) -> np.ndarray:
+        tau = np.array(self.controller.torques(x[:self.nq], x[self.nq:], mode), dtype=float)
         if tau.shape != (self.nq,):
             raise RobotError(f"{self.params.source}: model.controller: torques returned shape "
                              f"{tau.shape}; allowed: ({self.nq},)")
         return tau
+
+    def holds(self, mode: RunnerMode) -> tuple:
+        """The joints the controller holds still in ``mode`` (see the module doc)."""
+        h = getattr(self.controller, "holds", None)
+        return tuple(h(mode)) if h is not None else ()
+
+    def _acceleration(self, x, mode: RunnerMode, tau) -> np.ndarray:
+        q, v = x[:self.nq], x[self.nq:]
+        if mode.phase == FLIGHT:
+            return self.body.free_acceleration(q, v, tau)
+        return self.body.pinned_acceleration(q, v, tau, self._support(mode))[0]
+
+    def _holding(self, x, mode, tau, holds) -> np.ndarray:
+        """The torques added at the held joints that keep their accelerations zero: the
+        accelerations are affine in the torques, so one column per held joint and a solve."""
+        idx = [h[1] for h in holds]
+        a0 = self._acceleration(x, mode, tau)
+        cols = []
+        for j in idx:
+            t1 = tau.copy()
+            t1[j] += 1.0
+            cols.append(self._acceleration(x, mode, t1) - a0)
+        A = np.array([[c[j] for c in cols] for j in idx])
+        return np.linalg.solve(A, -a0[idx])
+
+    def holding_torques(self, x, mode: RunnerMode) -> np.ndarray:
+        """The holding torque u of each held joint of ``mode`` at x (N m or N)."""
+        holds = self.holds(mode)
+        return self._holding(x, mode, self._law_torques(x, mode), holds) if holds else \
+            np.zeros(0)
+
+    def _after_switch(self, x, key: RunnerMode, new_state, held_state) -> RunnerMode:
+        """The mode after a switch: ``held_state`` where the law can hold its joints (each
+        |u| below its bound, with a margin that keeps a release guard from starting at
+        zero), else ``new_state``. Holding the new joint may ask more of one held before
+        than its law gives: the one most over its bound is released (the way its holding
+        torque pushed it) and the rest tried again."""
+        q, v = x[:self.nq], x[self.nq:]
+        cand = key._replace(state=held_state) if held_state is not None else None
+        while cand is not None:
+            holds = self.holds(cand)
+            if not holds:
+                break
+            u = self.holding_torques(x, cand)
+            bounds = [float(h[2](q, v)) for h in holds]
+            excess = [abs(uk) / b if b > 0.0 else np.inf for uk, b in zip(u, bounds)]
+            if all(abs(uk) < b - 1e-9 * max(1.0, abs(b)) for uk, b in zip(u, bounds)):
+                return cand
+            i = int(np.argmax(excess))
+            released = cand._replace(state=holds[i][3](-1 if u[i] > 0.0 else 1))
+            if len(self.holds(released)) >= len(holds):
+                break
+            if held_state is not None and holds[i][1] not in [
+                    h[1] for h in self.holds(key)]:
+                break        # the switching joint itself cannot be held: it flips
+            cand = released
+        return key._replace(state=new_state(q, v) if callable(new_state) else new_state)
+
+    def _releases(self, key: RunnerMode) -> list:
+        """Each held joint's two release guards: u reaching +bound (the joint then moves
+        toward -) or -bound (toward +)."""
+        out = []
+        for i, (name, _, bound, released) in enumerate(self.holds(key)):
+            for sign in (+1, -1):
+                def g(x, i=i, bound=bound, sign=sign):
+                    u = self.holding_torques(x, key)[i]
+                    return float(bound(x[:self.nq], x[self.nq:])) - sign * u
+                out.append(Transition(Guard(f"{name}_release", g, -1),
+                                      target=lambda x, r=released, s=-sign:
+                                      key._replace(state=r(s))))
+        return out
 
     def torques_jacobian(self, x, mode: RunnerMode) -> np.ndarray:
         """d torques / dx (nq x 2nq) in ``mode``: the controller's ``torques_jacobian(q, v,
@@ -232,7 +327,7 @@ class RunnerSystem(WalkerSystem):
         if self.controller is None:
             return np.zeros((n, 2 * n))
         tj = getattr(self.controller, "torques_jacobian", None)
-        if tj is None:
+        if tj is None or self.holds(mode):
             return _fd(lambda y: self.torques(y, mode), x)
         return _checked_jacobian(tj(x[:n], x[n:], mode), n, self.params.source)
 
