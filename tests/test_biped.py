@@ -445,3 +445,25 @@ def test_the_heel_runners_orbit_lands_flat_and_its_monodromy_matches_fd():
     assert o.step["min_swing_toe_height"] > 0.05 and is_feasible(p, o.step)
     assert o.fd_multiplier_max_abs_diff < 1e-5
     assert 0.90 < o.spectral_radius < 0.98
+
+
+@pytest.mark.slow
+def test_the_heel_and_bounce_runners_orbit_is_stable_feasible_and_human_like():
+    """Case run_heel_bounce (the heel a contact, Raibert's bounce energy at E0 = 700 J,
+    K_v = 0.38 m for a speed in the 3-4 m/s band of the human numbers): stable and
+    feasible, its multipliers equal finite differences', and the indicators the issue
+    bounds by human running in their ranges but the duty factor (0.24, just under 0.25:
+    reported, not tuned into the range)."""
+    from hopleg_pin.robot.feasibility import is_feasible
+    from hopleg_pin.robot.start import start_gait
+    p = robot_params(MALE, "run_heel_bounce")
+    st = start_gait(p, check_fd=True)
+    assert st.converged and st.kind == "cache"
+    o = st.orbit
+    assert o.step["period"] == pytest.approx(0.3810232081, rel=1e-6)
+    assert 3.0 < o.step["mean_velocity"] < 4.0
+    assert 0.6 < o.spectral_radius < 0.8 and is_feasible(p, o.step)
+    assert o.fd_multiplier_max_abs_diff < 1e-5
+    s = o.step
+    assert 2.5 < s["step_frequency"] < 3.5 and 2.0 < s["peak_vertical_force_bw"] < 3.0
+    assert s["torso_pitch_range_deg"] < 15.0 and 0.2 < s["duty_factor"] < 0.25

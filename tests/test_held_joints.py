@@ -18,7 +18,6 @@ from hopleg_pin.robot.orbit import find_gait, system_for
 
 ROOT = Path(__file__).resolve().parents[1]
 MALE = ROOT / "hopleg_pin" / "data" / "biped_deleva1996_male.toml"
-KV = 0.29
 
 
 def _held(mode) -> bool:
@@ -27,13 +26,13 @@ def _held(mode) -> bool:
 
 @pytest.fixture(scope="module")
 def sticking():
-    """Eight steps from the stored orbit at K_v = 0.29 m: the last one's run, on the
-    attractor with a held knee in every stance."""
-    p = robot_params(MALE, "run_heel_bounce", {"control.Kv": KV})
+    """Two steps of the periodic orbit at K_v = 0.29 m (tests/data/held_knee_orbit.json),
+    the last one's run: a held knee in every stance."""
+    orbit = json.loads((ROOT / "tests" / "data" / "held_knee_orbit.json").read_text())
+    p = robot_params(MALE, orbit["case"], orbit["set"])
     system = system_for(p)
-    entries = json.loads((MALE.parent / p.model.orbits).read_text())
-    x = system.reset(np.array(entries["run_heel_bounce"]["touchdown_state"]))
-    for _ in range(8):
+    x = system.reset(np.array(orbit["touchdown_state"]))
+    for _ in range(2):
         run = run_hybrid(system, system.stance_key(x), x, stop=lambda e: e.name == "touchdown",
                          t_max=4.0, rtol=1e-10, atol=1e-10)
         assert run.status is RunStatus.COMPLETED, run.message
