@@ -428,3 +428,24 @@ def test_a_margin_through_zero_is_located_on_the_branch_with_its_feasible_side()
     assert c.bracket[1] < 0.25 < c.bracket[0]               # walked downwards
     assert c.feasible_side == "above" and c.evaluations > 0
     assert c.to_dict()["feasible_side"] == "above"
+
+
+def test_a_point_without_the_margin_is_no_crossing():
+    """A margin that is NaN at a point (an indicator the step has no samples for) gives no
+    crossing and no failure."""
+    from hopleg_pin.analysis import locate_limit_crossings
+
+    def F(u, p):
+        return np.array([p - u[0] ** 2]), np.array([[-2.0 * u[0]]])
+
+    def hook(u, p):
+        return PointInfo((complex(1 - 2 * u[0]),), data=float(u[0]))
+
+    res = pseudo_arclength(F, np.array([1.0]), 1.0, hook=hook, direction=-1,
+                           bounds=(0.1, 1.0), targets=np.arange(0.1, 1.0, 0.2), ds=0.2,
+                           ds_max=0.3)
+    pts = [BranchPoint.of(q) for q in res.points]
+    nan_at = pts[len(pts) // 2].data
+    out = locate_limit_crossings(pts, BranchSolver(F, hook=hook),
+                                 lambda x: {"m": math.nan if x == nan_at else x - 0.5})
+    assert all(c.located and abs(c.value - 0.25) < 1e-6 for c in out)

@@ -87,7 +87,8 @@ def test_a_joint_the_law_cannot_hold_flips_its_sign(sticking):
     E = system.controller.regulated_energy(y[:n], y[n:], "l")
     pushing = system_for(replace_path(system.params, "controller.E0", E + 50.0))
     held = stance.mode._replace(state=(sa, 0))
-    assert pushing.holds(held)[0][2](y[:n], y[n:]) == pytest.approx(-50.0 * 0.2)
+    PE = system.controller.o.PE
+    assert pushing.holds(held)[0][2](y[:n], y[n:]) == pytest.approx(-50.0 * PE)
     assert pushing._after_switch(y, stance.mode, (sa, -sk), (sa, 0)).state == (sa, -sk)
 
 
@@ -105,3 +106,22 @@ def test_an_orbit_with_a_held_knee_has_a_monodromy_that_matches_fd(sticking):
                        t_max=4.0, rtol=1e-10, atol=1e-10)
     assert any(e.name == "knee_release" for e in orbit.events)
     assert any(_held(a.mode) for a in orbit.arcs)
+
+
+@pytest.mark.parametrize("dE0", [0.0, 7.5, 15.0])
+def test_after_any_switch_every_held_joint_is_within_its_bound(sticking, dE0):
+    """The ankle's switch while the knee is held, at the held arc's states and E0 raised a
+    little (so that holding both, or flipping the ankle, can ask more of the knee than its
+    law gives): whatever the result, no joint stays held beyond its bound, where its
+    release guard would start on the far side and never fire."""
+    from hopleg_pin.config import replace_path
+    system, run = sticking
+    n = system.nq
+    s = system_for(replace_path(system.params, "controller.E0",
+                                system.params.controller.E0 + dE0))
+    arc = next(a for a in run.arcs if _held(a.mode))
+    sa, sk = arc.mode.state
+    for y in arc.x[::max(1, len(arc.x) // 8)]:
+        after = s._after_switch(y, arc.mode, (-sa, sk), (0, sk))
+        for (_, _, bound, _), u in zip(s.holds(after), s.holding_torques(y, after)):
+            assert abs(u) < bound(y[:n], y[n:])

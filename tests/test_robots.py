@@ -259,7 +259,7 @@ def test_a_section_event_that_never_happens_within_the_time_limit_is_a_status():
     ((('controller = "none"', 'controller = "none"\nindicators = "math:pi"'),),
      ["model.indicators", "not a function"]),
     ((('section = "heel_strike"', 'section = "heel_strike"\nfeasible = { min_strike_height '
-                                  '= "low" }'),), ["model.feasible", "'low'"]),
+                                  '= "low" }'),), ["model.feasible.min_strike_height", "'low'"]),
     ((("hip = 10.0", "hips = 10.0"),), ["model.mass", "'hips'", "leg_1"]),
     ((("hip = 10.0", "hip = -1.0"),), ["model.mass.hip", ">= 0 kg"]),
     ((("hip = 10.0", 'hip = "ten"'),), ["model.mass.hip", "'ten'"]),

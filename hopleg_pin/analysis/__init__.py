@@ -2,9 +2,10 @@
 
 Saltation matrices, monodromy (variational and finite-difference), Poincare projection, Floquet
 multipliers with trivial ones identified by matching, damped Newton shooting, the one
-continuation walker (pseudo-arclength) and the location and classification of bifurcations
-along its branches, and where a branch leaves a feasible region. These modules see only arrays, callables and the run records of
-:mod:`hopleg_pin.hybrid.engine`, so they are tested on toy systems with known answers.
+continuation walker (pseudo-arclength), the location and classification of bifurcations
+along its branches and of where a branch leaves a feasible region. These modules see only
+arrays, callables and the run records of :mod:`hopleg_pin.hybrid.engine`, so they are
+tested on toy systems with known answers.
 """
 
 from .arclength import (ArclengthPoint, ArclengthResult, ArclengthStatus, BranchSolver,

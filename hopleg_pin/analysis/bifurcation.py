@@ -186,7 +186,7 @@ def _locate_root(chord: _Chord, g, ga: float, gb: float, tol_p: float):
     xtol = tol_p / chord.solver.p_scale
     try:
         return brentq(g, 0.0, chord.L, xtol=xtol, maxiter=60), True
-    except (_NoPoint, RuntimeError):
+    except (_NoPoint, RuntimeError, ValueError):     # ValueError: g was NaN somewhere
         return None, False
 
 

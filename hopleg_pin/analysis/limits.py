@@ -12,6 +12,7 @@ Brent's bracketing does not mind.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
@@ -44,13 +45,15 @@ def locate_limit_crossings(points: Sequence[BranchPoint], solver: BranchSolver,
                            margins: Callable[[object], Mapping[str, float]], *,
                            tol_p: float = 1e-6) -> tuple[LimitCrossing, ...]:
     """Every zero of a margin between consecutive ``points`` (each with ``data``, from
-    which ``margins`` gives name -> margin; >= 0 feasible), located on the branch."""
+    which ``margins`` gives name -> margin; >= 0 feasible), located on the branch; a pair
+    where a margin is not finite (a point without the value) is skipped."""
     out: list[LimitCrossing] = []
     for a, b in zip(points, points[1:]):
         ma, mb = margins(a.data), margins(b.data)
         for name in ma:
-            if (ma[name] >= 0.0) == (mb[name] >= 0.0):
-                continue
+            if not (math.isfinite(ma[name]) and math.isfinite(mb[name])) or \
+                    (ma[name] >= 0.0) == (mb[name] >= 0.0):
+                continue        # no crossing, or a point without the value (NaN)
             out.append(_crossing(solver, a, b, name, ma[name], mb[name], margins, tol_p))
     return tuple(out)
 

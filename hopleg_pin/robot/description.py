@@ -343,11 +343,13 @@ def _labels(table: Any, src: str, key: str = "model.contact_labels",
 def _bounds(table: Any, src: str) -> tuple[tuple[str, float], ...]:
     if table is None:
         return ()
-    if not isinstance(table, Mapping) or not all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-            for v in table.values()):
+    if not isinstance(table, Mapping):
         raise RobotError(f"{src}: model.feasible: got {table!r}; allowed: a table of "
                          f"indicator = finite lower bound (e.g. min_swing_toe_height = 0.0)")
+    for k, v in table.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise RobotError(f"{src}: model.feasible.{k}: got {v!r}; allowed: a finite "
+                             f"number, the indicator's lower bound in its unit")
     return tuple((k, float(v)) for k, v in table.items())
 
 

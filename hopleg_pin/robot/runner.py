@@ -16,9 +16,9 @@ one). Transitions:
   ``ahead_by`` ahead of the stance contact) with the old stance contact released;
 - with ``model.heel``, in stance the heel's touchdown (its height falls through 0: a plastic
   impact of the contact and the heel together) to flat, in flat the heel's lift-off (its
-  normal force crosses to pulling) back to stance; the contact's own lift-off in flat (a
-  stance on the heel alone) and a heel that lands before its contact end the run with
-  status ``heel_only``, which the runner does not model;
+  normal force crosses to pulling) back to stance, the controller's state kept; the
+  contact's own lift-off in flat (a stance on the heel alone) and a heel that lands before
+  its contact end the run with status ``heel_only``, which the runner does not model;
 - the controller's switches (a law with a discontinuity, e.g. a sgn of a joint rate, is
   written as modes of the controller's state with a guard for each change of it, so that no
   integrator step straddles the discontinuity and the saltation matrix accounts for it);
@@ -157,10 +157,12 @@ class RunnerSystem(WalkerSystem):
                 if key.contact in self._heel:
                     trs.append(self._heel_strike(key.contact))
             else:
+                # no impact: the controller's state carries over (a held joint's rate is
+                # zero only to round-off, so its sign is not read again)
                 trs.append(Transition(
                     Guard("heel_liftoff", lambda x: self.heel_force(x, key), -1,
                           grad=lambda x: self.normal_force_gradient(x, key, heel=True)),
-                    target=lambda x: self.key(STANCE_PHASE, key.contact, x)))
+                    target=lambda x: self._consistent(x, key._replace(phase=STANCE_PHASE))))
                 trs.append(dataclasses.replace(lift, target=None, status=RunStatus.HEEL_ONLY))
             for c in self.contacts:
                 if c != key.contact:
@@ -280,31 +282,39 @@ class RunnerSystem(WalkerSystem):
             np.zeros(0)
 
     def _after_switch(self, x, key: RunnerMode, new_state, held_state) -> RunnerMode:
-        """The mode after a switch: ``held_state`` where the law can hold its joints (each
-        |u| below its bound, with a margin that keeps a release guard from starting at
-        zero), else ``new_state``. Holding the new joint may ask more of one held before
-        than its law gives: the one most over its bound is released (the way its holding
-        torque pushed it) and the rest tried again."""
+        """The mode after a switch: ``held_state`` where the law can hold the switching
+        joint, else ``new_state``; either way with every held joint within its bound
+        (:meth:`_consistent`)."""
         q, v = x[:self.nq], x[self.nq:]
-        cand = key._replace(state=held_state) if held_state is not None else None
-        while cand is not None:
+        if held_state is not None:
+            held = key._replace(state=held_state)
+            new = {h[1] for h in self.holds(held)} - {h[1] for h in self.holds(key)}
+            out = self._consistent(x, held, keep=next(iter(new), None))
+            if out is not None:
+                return out
+        flipped = key._replace(state=new_state(q, v) if callable(new_state) else new_state)
+        return self._consistent(x, flipped)
+
+    def _consistent(self, x, cand: RunnerMode, keep=None) -> RunnerMode | None:
+        """``cand`` with each held joint whose holding torque is not below its bound (with a
+        margin that keeps its release guard from starting at zero) released, the one most
+        over first, the way its holding torque pushed it, until the rest hold; None if
+        ``keep`` (a joint index) is the one that cannot be held."""
+        q, v = x[:self.nq], x[self.nq:]
+        for _ in range(self.nq + 1):
             holds = self.holds(cand)
             if not holds:
-                break
+                return cand
             u = self.holding_torques(x, cand)
             bounds = [float(h[2](q, v)) for h in holds]
-            excess = [abs(uk) / b if b > 0.0 else np.inf for uk, b in zip(u, bounds)]
             if all(abs(uk) < b - 1e-9 * max(1.0, abs(b)) for uk, b in zip(u, bounds)):
                 return cand
-            i = int(np.argmax(excess))
-            released = cand._replace(state=holds[i][3](-1 if u[i] > 0.0 else 1))
-            if len(self.holds(released)) >= len(holds):
-                break
-            if held_state is not None and holds[i][1] not in [
-                    h[1] for h in self.holds(key)]:
-                break        # the switching joint itself cannot be held: it flips
-            cand = released
-        return key._replace(state=new_state(q, v) if callable(new_state) else new_state)
+            i = int(np.argmax([abs(uk) / b if b > 0.0 else np.inf
+                               for uk, b in zip(u, bounds)]))
+            if holds[i][1] == keep:
+                return None
+            cand = cand._replace(state=holds[i][3](-1 if u[i] > 0.0 else 1))
+        raise RuntimeError(f"mode {cand}: the held joints' release does not settle")
 
     def _releases(self, key: RunnerMode) -> list:
         """Each held joint's two release guards: u reaching +bound (the joint then moves

@@ -96,8 +96,9 @@ class GaitSweep:
                     bifurcations=list(self.bifurcations),
                     stable_values=[p.value for p in self.points if p.stable],
                     feasibility_limits=list(self.feasibility_limits),
-                    feasible_stable_values=[p.value for p in self.points
-                                            if p.stable and p.feasible])
+                    feasible_stable_values=None if all(p.feasible is None for p in
+                                                       self.points) else
+                    [p.value for p in self.points if p.stable and p.feasible])
 
 
 def _point(pt, kind, params: RobotParams) -> GaitPoint:
