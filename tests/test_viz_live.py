@@ -170,9 +170,12 @@ def test_ctrl_c_while_looping_ends_cleanly():
     import select
     import signal
 
+    # a test run started in the background of a shell inherits SIGINT ignored, and a
+    # Python started so never raises KeyboardInterrupt: give the child the default
     p = subprocess.Popen([sys.executable, "-m", "hopleg_pin.cli", "view", "--hops", "1",
                           "--no-wait", "--loop", "--speed", "2"],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         lines, deadline = [], time.monotonic() + 60
         while not any(ln.startswith("simulated") for ln in lines):
