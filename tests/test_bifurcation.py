@@ -400,12 +400,9 @@ def test_a_period_doubling_beside_an_event_change_is_located_on_its_own_side():
     assert bifs[BifurcationType.EVENT_CHANGE].located
 
 
-def test_a_margin_through_zero_is_located_on_the_branch_with_its_feasible_side():
-    """x -> x + p - x^2 walked down from p = 1 on x = sqrt(p); the margin x - 0.5 (>= 0
-    feasible) passes zero at p = 0.25, between two grid points; a margin that stays positive
-    gives no crossing."""
-    from hopleg_pin.analysis import locate_limit_crossings
-
+def _sqrt_branch():
+    """x -> x + p - x^2 walked down from p = 1 to 0.1 on x = sqrt(p), each point's data its
+    x: (branch points, solver)."""
     def F(u, p):
         return np.array([p - u[0] ** 2]), np.array([[-2.0 * u[0]]])
 
@@ -415,8 +412,14 @@ def test_a_margin_through_zero_is_located_on_the_branch_with_its_feasible_side()
     res = pseudo_arclength(F, np.array([1.0]), 1.0, hook=hook, direction=-1,
                            bounds=(0.1, 1.0), targets=np.arange(0.1, 1.0, 0.2), ds=0.2,
                            ds_max=0.3)
-    solver = BranchSolver(F, hook=hook)
-    pts = [BranchPoint.of(q) for q in res.points]
+    return [BranchPoint.of(q) for q in res.points], BranchSolver(F, hook=hook)
+
+
+def test_a_margin_through_zero_is_located_on_the_branch_with_its_feasible_side():
+    """On x = sqrt(p) walked down, the margin x - 0.5 (>= 0 feasible) passes zero at
+    p = 0.25, between two grid points; a margin that stays positive gives no crossing."""
+    from hopleg_pin.analysis import locate_limit_crossings
+    pts, solver = _sqrt_branch()
     assert all(isinstance(q.data, float) for q in pts)
 
     def margins(x):
@@ -434,18 +437,8 @@ def test_a_point_without_the_margin_is_no_crossing():
     """A margin that is NaN at a point (an indicator the step has no samples for) gives no
     crossing and no failure."""
     from hopleg_pin.analysis import locate_limit_crossings
-
-    def F(u, p):
-        return np.array([p - u[0] ** 2]), np.array([[-2.0 * u[0]]])
-
-    def hook(u, p):
-        return PointInfo((complex(1 - 2 * u[0]),), data=float(u[0]))
-
-    res = pseudo_arclength(F, np.array([1.0]), 1.0, hook=hook, direction=-1,
-                           bounds=(0.1, 1.0), targets=np.arange(0.1, 1.0, 0.2), ds=0.2,
-                           ds_max=0.3)
-    pts = [BranchPoint.of(q) for q in res.points]
+    pts, solver = _sqrt_branch()
     nan_at = pts[len(pts) // 2].data
-    out = locate_limit_crossings(pts, BranchSolver(F, hook=hook),
+    out = locate_limit_crossings(pts, solver,
                                  lambda x: {"m": math.nan if x == nan_at else x - 0.5})
     assert all(c.located and abs(c.value - 0.25) < 1e-6 for c in out)
