@@ -240,20 +240,29 @@ def _split_stability_change(solver, a, b, fa, fb, tol_p, ev) -> Bifurcation:
     return _stability_change(solver, a, b, fa, fb, tol_p)
 
 
-def _stability_change(solver, a, b, fa, fb, tol_p) -> Bifurcation:
-    chord = _Chord(solver, a, b)
+def _root_on_chord(chord: _Chord, value, ga: float, gb: float, tol_p: float):
+    """The zero of ``value(info)`` (a point's PointInfo -> float; ``ga``, ``gb`` at the
+    chord's ends) on the branch between them: (sigma, located, {sigma: (corr, info)} of
+    the points solved)."""
     last = {}
 
     def g(sigma):
         if sigma <= 0.0:
-            return fa
+            return ga
         if sigma >= chord.L:
-            return fb
+            return gb
         corr, info = chord.solve(sigma)
         last[sigma] = (corr, info)
-        return info.spectral_radius - 1.0
+        return value(info)
 
-    sigma, ok = _locate_root(chord, g, fa, fb, tol_p)
+    sigma, ok = _locate_root(chord, g, ga, gb, tol_p)
+    return sigma, ok, last
+
+
+def _stability_change(solver, a, b, fa, fb, tol_p) -> Bifurcation:
+    chord = _Chord(solver, a, b)
+    sigma, ok, last = _root_on_chord(chord, lambda info: info.spectral_radius - 1.0, fa, fb,
+                                     tol_p)
     if not ok:
         sigma = chord.L / 2
     try:

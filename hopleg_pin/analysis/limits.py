@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
 from .arclength import BranchSolver
-from .bifurcation import BranchPoint, _Chord, _locate_root
+from .bifurcation import BranchPoint, _Chord, _root_on_chord
 
 __all__ = ["LimitCrossing", "locate_limit_crossings"]
 
@@ -60,22 +60,12 @@ def locate_limit_crossings(points: Sequence[BranchPoint], solver: BranchSolver,
 
 def _crossing(solver, a, b, name, ga, gb, margins, tol_p) -> LimitCrossing:
     chord = _Chord(solver, a, b)
-    last = {}
-
-    def g(sigma):
-        if sigma <= 0.0:
-            return ga
-        if sigma >= chord.L:
-            return gb
-        corr, info = chord.solve(sigma)
-        last[sigma] = corr
-        return float(margins(info.data)[name])
-
     feasible_at_a = ga >= 0.0
     side = "below" if feasible_at_a == (a.p < b.p) else "above"
-    sigma, ok = _locate_root(chord, g, ga, gb, tol_p)
+    sigma, ok, last = _root_on_chord(chord, lambda info: float(margins(info.data)[name]),
+                                     ga, gb, tol_p)
     if ok and (sigma in last or sigma <= 0.0 or sigma >= chord.L):
-        p = chord.p_of(last[sigma]) if sigma in last else a.p if sigma <= 0.0 else b.p
+        p = chord.p_of(last[sigma][0]) if sigma in last else a.p if sigma <= 0.0 else b.p
         return LimitCrossing(name, p, (a.p, b.p), side, True, chord.evaluations)
     return LimitCrossing(name, 0.5 * (a.p + b.p), (a.p, b.p), side, False, chord.evaluations,
                          "no branch point could be solved where the root lies between the "
