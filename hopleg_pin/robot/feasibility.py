@@ -16,7 +16,8 @@ from typing import Mapping
 
 from .description import RobotError, RobotParams
 
-__all__ = ["FEASIBILITY_TOL", "margins", "is_feasible", "feasibility_record"]
+__all__ = ["FEASIBILITY_TOL", "margins", "shifted_margins", "is_feasible",
+           "feasibility_record"]
 
 #: a bound met to within this counts as met (in the indicator's unit; m for heights)
 FEASIBILITY_TOL = 1e-6
@@ -34,13 +35,19 @@ def margins(params: RobotParams, record: Mapping[str, float]) -> dict[str, float
     return out
 
 
+def shifted_margins(params: RobotParams, record: Mapping[str, float]) -> dict[str, float]:
+    """:func:`margins` plus the tolerance: >= 0 where a bound is met to within it (so a
+    heel held on the ground, at 0 +- round-off, is no crossing)."""
+    return {k: m + FEASIBILITY_TOL for k, m in margins(params, record).items()}
+
+
 def is_feasible(params: RobotParams, record: Mapping[str, float]) -> bool | None:
-    """True where every margin is at least -FEASIBILITY_TOL (a NaN is not: nothing shows
-    it); None where the description names no rule."""
+    """True where every shifted margin is >= 0 (a NaN is not: nothing shows it); None where
+    the description names no rule."""
     if not params.model.feasible:
         return None
-    return all(math.isfinite(m) and m >= -FEASIBILITY_TOL
-               for m in margins(params, record).values())
+    return all(math.isfinite(m) and m >= 0.0
+               for m in shifted_margins(params, record).values())
 
 
 def feasibility_record(params: RobotParams, record: Mapping[str, float]) -> dict:

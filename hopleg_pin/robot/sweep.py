@@ -26,7 +26,7 @@ from ..analysis import (MAX_EXTRA, MAX_JUMPS, ArclengthPoint, ArclengthStatus, B
                         pseudo_arclength, stopped_short)
 from ..config import get_path, replace_path
 from .description import RobotParams
-from .feasibility import FEASIBILITY_TOL, is_feasible, margins
+from .feasibility import is_feasible, shifted_margins
 from .indicators import indicator_function
 from .orbit import WalkerOrbitProblem, nontrivial_of, orbit_problem, section_multipliers
 
@@ -107,11 +107,6 @@ def _point(pt, kind, params: RobotParams) -> GaitPoint:
     return GaitPoint(float(pt.p), r < 1.0, float(r), tuple(pt.info.multipliers), rec,
                      tuple(float(v) for v in state), kind, is_feasible(params, rec))
 
-
-def _margins(params: RobotParams):
-    """PointInfo.data -> the feasibility margins, shifted by the tolerance so that a bound
-    met to within it is no crossing (a heel held on the ground is at 0 +- round-off)."""
-    return lambda data: {k: m + FEASIBILITY_TOL for k, m in margins(params, data[1]).items()}
 
 
 def sweep_gait(params: RobotParams, path: str, lo: float, hi: float, step: float, guess, *,
@@ -204,7 +199,7 @@ def sweep_gait(params: RobotParams, path: str, lo: float, hi: float, step: float
             say(f"{path}: {name}: {b.type.value} at {b.value:.7g}")
         if params.model.feasible:
             for c in locate_limit_crossings([BranchPoint.of(q) for q in pts], solver,
-                                            _margins(params)):
+                                            lambda data: shifted_margins(params, data[1])):
                 limits.append(dict(c.to_dict(), direction=name))
                 say(f"{path}: {name}: {c.name} through its bound at {c.value:.7g}")
     ordered = [_point(q, q.kind.value, params) for q in reversed(points["down"])]
