@@ -115,6 +115,34 @@ def test_passive_flight_keeps_energy_and_angular_momentum_about_the_com():
     assert abs(L(x0)) > 1.0                    # a real test: the body spins
 
 
+def test_a_tucked_flight_extends_the_leading_knee_at_the_apex():
+    """flight_leading_knee = "apex": a flight that starts rising starts tucked (the leading
+    knee's and ankle's springs at the swing rests), the switch 'apex' fires where the CoM's
+    vertical velocity falls through zero, and after it the springs pull to their own rests:
+    the torques before and after the switch differ by the rests' difference alone."""
+    s = _system(**{"controller.flight_leading_knee": "apex"})
+    c, n = s.controller, s.nq
+    x0 = _flying_state(s, seed=5)
+    x0[n + s.body.index["base_z"]] = 1.0                 # rising at 1 m/s
+    key = s.flight_key(x0)
+    assert key.state == "tucked" and c.com_vz(x0[:n], x0[n:]) > 0.5
+    run = run_hybrid(s, key, x0, t_max=0.5, rtol=1e-11, atol=1e-11)
+    apex = run.events[0]
+    assert apex.name == "apex" and apex.mode_after == RunnerMode("flight", None, None)
+    assert 0.05 < apex.t < 0.15                          # about 1 m/s over g
+    assert abs(c.com_vz(apex.x_minus[:n], apex.x_minus[n:])) < 1e-8
+    q, v = apex.x_minus[:n], apex.x_minus[n:]
+    jump = c.torques(q, v, apex.mode_after) - c.torques(q, v, apex.mode_before)
+    _, k, a = c.j["r"]
+    expect = np.zeros(n)
+    expect[k] = c.kC * (c.knee_rest - c.knee_swing)
+    expect[a] = c.kB * (c.ankle_rest - c.ankle_swing)
+    np.testing.assert_allclose(jump, expect, rtol=1e-12, atol=1e-9)
+    falling = x0.copy()
+    falling[n + s.body.index["base_z"]] = -1.0
+    assert s.flight_key(falling).state is None           # no tuck once the body falls
+
+
 def test_touchdown_keeps_angular_momentum_about_the_new_contact():
     s = _system()
     n, b = s.nq, s.body

@@ -2,8 +2,9 @@
 ``RunningLaws.torques_jacobian``) against central differences of its torques, signal by
 signal and law by law, in flight and in stance (the sgn law's four sign pairs, the rate law),
 with the description's options, with the other flight trailing hip and a partial swing
-compensation, with the bounce energy regulated and with the virtual pivot point's stance hip; and the whole mode field's Jacobian of
-the runner with it.
+compensation, with the bounce energy regulated, with the virtual pivot point's stance hip
+and with the leading leg tucked until the apex; and the whole mode field's Jacobian of the
+runner with it.
 
 States: the description's start perturbed by a seeded RNG (0.1 rad or m, 0.5 rad/s or m/s).
 Tolerance: the central differences (step 6e-6 relative) agree to ~1e-10 of each row's scale
@@ -35,6 +36,7 @@ VARIANTS = {
                   "controller.swing_compensation": 0.6},
     "bounce": {"controller.regulated_energy": "bounce", "controller.E0": 760.0},
     "vpp": {"controller.torso_law": "vpp", "controller.vpp_height": 0.25},
+    "tuck": {"controller.flight_leading_knee": "apex"},
 }
 
 
@@ -62,9 +64,13 @@ def _states(system, k=3):
 
 
 def _modes(system):
-    if system.controller.rate_law:
-        return [RunnerMode("flight", None), RunnerMode("stance", "toe_l", None)]
-    return [RunnerMode("flight", None)] + [RunnerMode("stance", "toe_l", s) for s in SIGNS]
+    """The flight modes first (a tucked one with flight_leading_knee = "apex"), then stance."""
+    c = system.controller
+    flight = [RunnerMode("flight", None)] + ([RunnerMode("flight", None, "tucked")]
+                                             if c.tuck else [])
+    if c.rate_law:
+        return flight + [RunnerMode("stance", "toe_l", None)]
+    return flight + [RunnerMode("stance", "toe_l", s) for s in SIGNS]
 
 
 def test_the_signals_gradients_match_central_differences(biped):

@@ -59,6 +59,7 @@ from .body import SIDES, load_body, rest_angles
 __all__ = ["RunningLaws", "GAINS"]
 
 _ROWS = [0, 2]     # world x and z
+_TUCKED = "tucked"  # a flight's state: the leading knee and ankle at the swing rests
 
 #: the gains of the [controller] table: name -> unit
 GAINS = {"E0": "J", "PE": "N m/J", "P": "N m/m", "D": "N m s/m", "P_Pi": "m/(kg m^2/s)",
@@ -276,6 +277,12 @@ class RunningLaws:
         # the trailing leg's hip in flight: 'swing' (the swing PD) or 'damp' (damping only)
         self.flight_trailing_hip = _choice(o, "flight_trailing_hip", src, {
             "swing": "the swing hip PD", "damp": "damping only"})
+        # the leading leg's knee and ankle in flight: their rests from the lift-off, or the
+        # swing rests kept until the apex (a knee that extends while the body still rises
+        # swings the toe down onto the ground early in the flight)
+        self.tuck = _choice(o, "flight_leading_knee", src, {
+            "extend": "the springs' rests from the lift-off",
+            "apex": "the swing rests until the CoM's apex, then the springs' rests"}) == "apex"
 
     # ------------------------------------------------------------------ signals
     def energy(self, q, v, stance: str = "l") -> float:
@@ -293,6 +300,11 @@ class RunningLaws:
         positive for forward running (clockwise in the x-z plane seen from +y... i.e. the
         world y component)."""
         return self._momentum(_At(q, v, False), frame)
+
+    def com_vz(self, q, v) -> float:
+        """The CoM's vertical velocity z_G' [m/s]."""
+        pin.centerOfMass(self.m.model, self.m.data, q, v)
+        return float(self.m.data.vcom[0][2])
 
     def placement_target(self, q, v) -> float:
         """x_D of (6) for the leading toe: P_Pi Pi_T - K_v [m]."""
@@ -411,11 +423,13 @@ class RunningLaws:
         tau[k] = -self.kC * (q[k] - self.knee_swing) - o.DC * v[k]
         tau[a] = -self.kB * (q[a] - self.ankle_swing) - o.DB * v[a]
 
-    def _leading(self, tau, x, s):
+    def _leading(self, tau, x, s, tucked=False):
         h, k, a = self.j[s]
         o, q, v = self.o, x.q, x.v
-        tau[k] = -self.kC * (q[k] - self.knee_rest) - o.DC * v[k]
-        tau[a] = -self.kB * (q[a] - self.ankle_rest) - o.DB * v[a]
+        knee, ankle = (self.knee_swing, self.ankle_swing) if tucked else \
+            (self.knee_rest, self.ankle_rest)
+        tau[k] = -self.kC * (q[k] - knee) - o.DC * v[k]
+        tau[a] = -self.kB * (q[a] - ankle) - o.DB * v[a]
         T, dT, G, dG = self._placement(x, s)
         xD = self._target(x)
         tau[h] = -(o.P * (T - (G + xD)) + o.D * (dT - dG))
@@ -478,7 +492,7 @@ class RunningLaws:
         tau = [0.0] * self.nq
         o, q, v = self.o, x.q, x.v
         if mode.phase == "flight":
-            self._leading(tau, x, "r")
+            self._leading(tau, x, "r", tucked=mode.state == _TUCKED)
             self._swing(tau, x, "l")
             if self.flight_trailing_hip == "damp":
                 h = self.j["l"][0]
@@ -506,16 +520,22 @@ class RunningLaws:
 
     # ------------------------------------------------------------------ the sign pair
     def enter(self, q, v, phase, contact):
-        """A stance starts with the signs of the stance ankle's and knee's rates."""
-        if phase == "flight" or self.rate_law:       # stance, or flat: the heel down too
+        """A stance starts with the signs of the stance ankle's and knee's rates; with
+        ``flight_leading_knee = "apex"`` a flight that starts rising starts tucked."""
+        if phase == "flight":
+            return _TUCKED if self.tuck and self.com_vz(q, v) > 0.0 else None
+        if self.rate_law:                            # stance, or flat: the heel down too
             return None
         _, k, a = self.j[self.side_of[contact]]
         return (_sign(v[a]), _sign(v[k]))
 
     def switches(self, mode):
         """A sign flips where its joint's rate crosses zero; where the law brakes (E > E0)
-        and can hold the joint, it is held instead (the sign 0: :meth:`holds`)."""
-        if mode.phase == "flight" or self.rate_law:
+        and can hold the joint, it is held instead (the sign 0: :meth:`holds`). A tucked
+        flight ends its tuck at the apex (the CoM's vertical velocity falls through zero)."""
+        if mode.phase == "flight":
+            return [("apex", self.com_vz, -1, None)] if mode.state == _TUCKED else []
+        if self.rate_law:
             return []
         _, k, a = self.j[self.side_of[mode.contact]]
         sa, sk = mode.state
