@@ -495,3 +495,28 @@ def test_the_heel_and_bounce_runners_orbit_is_stable_feasible_and_human_like():
     s = o.step
     assert 2.5 < s["step_frequency"] < 3.5 and 2.0 < s["peak_vertical_force_bw"] < 3.0
     assert s["torso_pitch_range_deg"] < 15.0 and 0.2 < s["duty_factor"] < 0.25
+
+
+@pytest.mark.slow
+def test_the_tucked_runner_is_found_from_scratch_stable_and_human_like():
+    """Case run_tuck (run_heel_bounce's body and gains with the rate law and the leading leg
+    tucked until the apex, K_v = 0.34 m): ``hopleg orbit --from-scratch`` ignores the stored
+    orbit, simulates the description's start for 30 steps and Newton lands on the stored
+    orbit; stable, feasible, its multipliers (saltation at the apex switch too) equal finite
+    differences', and the indicators the issue bounds by human running in their ranges."""
+    import subprocess
+    import sys
+    from hopleg_pin.robot.cache import _entries
+    r = subprocess.run([sys.executable, "-m", "hopleg_pin.cli", "orbit", "--config", str(MALE),
+                        "--case", "run_tuck", "--from-scratch", "--json", "--check-fd"],
+                       capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stderr
+    assert "stored orbit" not in r.stderr and "simulating 30 steps" in r.stderr
+    o = json.loads(r.stdout)
+    assert o["converged"] and o["route_kind"] == "simulate" and o["feasible"] is True
+    stored = _entries(robot_params(MALE, "run_tuck"))["run_tuck"]
+    assert o["period"] == pytest.approx(stored["period"], rel=1e-6)
+    assert 3.0 < o["mean_velocity"] < 4.0 and 0.6 < o["spectral_radius"] < 0.85
+    assert o["fd_multiplier_max_abs_diff"] < 1e-5
+    assert 2.5 < o["step_frequency"] < 3.5 and 2.0 < o["peak_vertical_force_bw"] < 3.0
+    assert o["torso_pitch_range_deg"] < 15.0 and 0.25 < o["duty_factor"] < 0.45

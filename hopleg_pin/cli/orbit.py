@@ -21,7 +21,9 @@ def add_parser(sub) -> None:
                          "compare the multipliers")
     add_guess(sp)
     sp.add_argument("--from-scratch", action="store_true",
-                    help="ignore the cached guess: simulate to the orbit, else homotopy")
+                    help="ignore the cached guess: simulate to the orbit, else homotopy "
+                         "(a robot description: its stored orbits ignored, its start "
+                         "simulated)")
     sp.add_argument("--checkpoint", metavar="FILE",
                     help="homotopy checkpoint (default: ~/.cache/hopleg/homotopy-<digest>.json); "
                          "an interrupted homotopy resumes from it")

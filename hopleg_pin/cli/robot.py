@@ -87,15 +87,16 @@ def _state_names(p):
 
 def orbit(args) -> int:
     from ..robot.start import start_gait
-    if getattr(args, "from_scratch", False) or getattr(args, "sensitivity", None):
-        raise CliError("--from-scratch/--sensitivity: not for a robot description (it has no "
-                       "cache; the sensitivities are the leg's)")
+    if getattr(args, "sensitivity", None):
+        raise CliError("--sensitivity: not for a robot description (the sensitivities are "
+                       "the leg's)")
     p = robot_params(args)
     out = out_dir(args.out)
     guess = _guess(args, p)
     if args.steps < 1:
         raise CliError(f"--steps: got {args.steps}; allowed: a whole number >= 1")
-    st = start_gait(p, guess=guess, check_fd=args.check_fd, steps=args.steps, progress=say)
+    st = start_gait(p, guess=guess, check_fd=args.check_fd, steps=args.steps, progress=say,
+                    from_scratch=getattr(args, "from_scratch", False))
     if not st.converged:
         fail = dict(status="failed", converged=False, stable=None, message=st.message,
                     robot=p.model.name, **st.record(), parameters=params_record(p))

@@ -37,10 +37,11 @@ class GaitStart:
 
 
 def start_gait(p: RobotParams, *, guess=None, check_fd: bool = False, analyse: bool = True,
-               steps: int = 1,
+               steps: int = 1, from_scratch: bool = False,
                progress: Callable[[str], None] | None = None) -> GaitStart:
     """The gait whose return map is ``steps`` steps (1: period one; 2: the period-two gait
-    after a period doubling), from the guess, else from the simulated attractor."""
+    after a period doubling), from the guess, else the stored orbit (not with
+    ``from_scratch``), else from the simulated attractor."""
     say = progress or (lambda m: None)
     system = system_for(p)
     fails = []
@@ -52,7 +53,7 @@ def start_gait(p: RobotParams, *, guess=None, check_fd: bool = False, analyse: b
             return GaitStart(True, res, "Newton from the given guess", steps=steps,
                              kind="guess")
         fails.append(f"Newton from the given guess: {res.status.value}")
-    else:
+    elif not from_scratch:
         from .cache import cached_guess
         hit = cached_guess(p)
         if hit is not None:
