@@ -21,7 +21,10 @@ flight
   - leading leg r: the ankle and knee springs with the damping (3)-(4) (the paper's flight
     legs), the foot placement (5)-(6) at its hip: ``tau = -[P (x_T - (x_G + x_D)) +
     D (x_T' - x_G')]``, ``x_D = P_Pi Pi_T - K_v`` with Pi_T the whole body's angular
-    momentum about the leading toe T (positive running forward);
+    momentum about the leading toe T (positive running forward); with
+    ``flight_leading_knee = "apex"`` its knee and ankle springs keep the swing rests until
+    the CoM's vertical velocity falls through zero (the state ``"tucked"``, the switch
+    ``apex``);
   - trailing leg l: the swing laws.
 swing laws (not in the paper)
   - hip: the thigh's angle from the vertical (positive forward) to ``swing_thigh_deg`` by a
