@@ -122,6 +122,32 @@ def test_a_leg_only_command_names_what_takes_a_robot(cmd):
     assert "describes a robot" in r.stderr and "orbit, simulate, sweep, map, tune, view" in r.stderr
 
 
+def test_from_scratch_skips_the_stored_orbit_and_sensitivity_is_refused(tmp_path):
+    """A description with a stored orbit for exactly these parameters: without
+    --from-scratch Newton starts there, with it the start is simulated; --sensitivity (the
+    leg's orbit sensitivities) is one line naming the flag."""
+    src = ROOT / COMPASS
+    toml = tmp_path / "compass.toml"
+    text = src.read_text().replace('[model]\n', '[model]\norbits = "orbits.json"\n', 1)
+    toml.write_text(text.replace('urdf = "', f'urdf = "{src.parent}/', 1))
+    first = hopleg("orbit", "--config", str(toml), "--set", "ground.slope_deg=-3", "--json")
+    assert first.returncode == 0, first.stderr
+    from hopleg_pin.robot.api import robot_params
+    from hopleg_pin.robot.cache import store_orbit
+    p = robot_params(toml, None, {"ground.slope_deg": -3.0})
+    store_orbit(p, "gait", json.loads(first.stdout)["touchdown_state"], {})
+    cached = hopleg("orbit", "--config", str(toml), "--set", "ground.slope_deg=-3", "--json")
+    scratch = hopleg("orbit", "--config", str(toml), "--set", "ground.slope_deg=-3", "--json",
+                     "--from-scratch")
+    assert json.loads(cached.stdout)["route_kind"] == "cache"
+    d = json.loads(scratch.stdout)
+    assert d["route_kind"] == "simulate" and "stored orbit" not in scratch.stderr
+    assert d["period"] == pytest.approx(json.loads(cached.stdout)["period"], rel=1e-9)
+    r = hopleg("orbit", "--config", str(toml), "--sensitivity", "control.Kv")
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert "--sensitivity" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+
+
 def test_a_runners_orbit_prints_its_phases_not_a_walkers_scuffing():
     r = hopleg("orbit", "--config", str(ROOT / "examples" / "hopper.toml"))
     assert r.returncode == 0, r.stderr
