@@ -130,8 +130,11 @@ def test_a_tucked_flight_extends_the_leading_knee_at_the_apex():
     apex = run.events[0]
     assert apex.name == "apex" and apex.mode_after == RunnerMode("flight", None, None)
     assert 0.05 < apex.t < 0.15                          # about 1 m/s over g
-    assert abs(c.com_vz(apex.x_minus[:n], apex.x_minus[n:])) < 1e-8
     q, v = apex.x_minus[:n], apex.x_minus[n:]
+    b = s.body
+    hg = pin.computeCentroidalMomentum(b.model, b.data, q, v)   # m z_G', independently
+    assert abs(hg.linear[2] / b.total_mass) < 1e-8
+    assert c.com_vz(q, v) == pytest.approx(hg.linear[2] / b.total_mass, abs=1e-12)
     jump = c.torques(q, v, apex.mode_after) - c.torques(q, v, apex.mode_before)
     _, k, a = c.j["r"]
     expect = np.zeros(n)
@@ -141,6 +144,26 @@ def test_a_tucked_flight_extends_the_leading_knee_at_the_apex():
     falling = x0.copy()
     falling[n + s.body.index["base_z"]] = -1.0
     assert s.flight_key(falling).state is None           # no tuck once the body falls
+
+
+def test_the_tucked_runners_step_tucks_at_the_lift_off_and_extends_at_the_apex():
+    """One step of case run_tuck from its stored orbit: heel strike, heel lift-off, lift-off
+    into a tucked flight, the apex, the touchdown; the apex where the CoM stops rising, at
+    z_G'(lift-off) / g after the lift-off (a ballistic CoM)."""
+    from hopleg_pin.robot.cache import _entries
+    p = robot_params(MALE, "run_tuck")
+    s = system_for(p)
+    n = s.nq
+    x0 = s.reset(np.array(_entries(p)["run_tuck"]["touchdown_state"]))
+    run = run_hybrid(s, s.stance_key(x0), x0, t_max=1.0, rtol=1e-10, atol=1e-10,
+                     stop=lambda ev: ev.name == "touchdown")
+    names = [e.name for e in run.events]
+    assert names == ["heel_toe_l", "heel_liftoff", "liftoff", "apex", "touchdown"]
+    lift, apex = run.events[2], run.events[3]
+    assert lift.mode_after.state == "tucked" and apex.mode_after.state is None
+    vz = s.controller.com_vz(lift.x_plus[:n], lift.x_plus[n:])
+    g = np.linalg.norm(s.body.model.gravity.linear)
+    assert vz > 0.3 and apex.t - lift.t == pytest.approx(vz / g, rel=1e-6)
 
 
 def test_touchdown_keeps_angular_momentum_about_the_new_contact():

@@ -148,6 +148,21 @@ def test_from_scratch_skips_the_stored_orbit_and_sensitivity_is_refused(tmp_path
     assert "--sensitivity" in r.stderr and len(r.stderr.strip().splitlines()) == 1
 
 
+def test_the_stored_orbits_digest_ignores_the_start_not_the_controller():
+    """Where a search from scratch starts changes no orbit; a controller option does."""
+    import dataclasses
+    from hopleg_pin.robot.api import robot_params
+    from hopleg_pin.robot.cache import params_digest
+    p = robot_params(ROOT / "hopleg_pin/data/biped_deleva1996_male.toml", "run_tuck")
+    start = tuple((j, q + 0.1, v) for j, q, v in p.model.start)
+    moved = dataclasses.replace(p, model=dataclasses.replace(p.model, start=start,
+                                                                start_steps=5))
+    assert params_digest(moved) == params_digest(p)
+    other = robot_params(ROOT / "hopleg_pin/data/biped_deleva1996_male.toml", "run_tuck",
+                         {"controller.flight_leading_knee": "extend"})
+    assert params_digest(other) != params_digest(p)
+
+
 def test_a_runners_orbit_prints_its_phases_not_a_walkers_scuffing():
     r = hopleg("orbit", "--config", str(ROOT / "examples" / "hopper.toml"))
     assert r.returncode == 0, r.stderr

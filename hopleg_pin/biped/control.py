@@ -526,7 +526,9 @@ class RunningLaws:
         """A stance starts with the signs of the stance ankle's and knee's rates; with
         ``flight_leading_knee = "apex"`` a flight that starts rising starts tucked."""
         if phase == "flight":
-            return _TUCKED if self.tuck and self.com_vz(q, v) > 0.0 else None
+            # a rise within round-off of zero is none: the engine would start the apex
+            # guard disarmed there (within 1e-12 of its surface) and the tuck never end
+            return _TUCKED if self.tuck and self.com_vz(q, v) > 1e-9 else None
         if self.rate_law:                            # stance, or flat: the heel down too
             return None
         _, k, a = self.j[self.side_of[contact]]

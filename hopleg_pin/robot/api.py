@@ -27,18 +27,19 @@ def robot_params(config: RobotParams | str | Path, case: str | None = None,
 
 
 def gait(config, *, case: str | None = None, set: Mapping[str, Any] | None = None,
-         guess=None, check_fd: bool = False,
+         guess=None, check_fd: bool = False, from_scratch: bool = False,
          progress: Callable[[str], None] | None = None):
     """The periodic gait with its multipliers and step record (a
     :class:`~.orbit.WalkerOrbitResult`; ``converged`` False with ``message`` when the start
-    simulation finds none)."""
+    simulation finds none); ``from_scratch``: the stored orbits ignored."""
     import math
     import numpy as np
     from ..analysis import ShootingStatus
     from .orbit import WalkerOrbitResult
     from .start import start_gait
     p = robot_params(config, case, set)
-    st = start_gait(p, guess=guess, check_fd=check_fd, progress=progress)
+    st = start_gait(p, guess=guess, check_fd=check_fd, from_scratch=from_scratch,
+                    progress=progress)
     if st.converged:
         return st.orbit
     # the start simulation fell or Newton failed: no state to report

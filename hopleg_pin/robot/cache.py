@@ -35,8 +35,9 @@ def params_digest(p: RobotParams) -> str:
              limits=dataclasses.asdict(p.limits),
              controller=dataclasses.asdict(p.controller) if p.controller is not None
              else None)
-    # where orbits are stored, how they are drawn and judged: none changes an orbit
-    for key in ("orbits", "meshes", "feasible"):
+    # where orbits are stored, how they are drawn and judged, where a search from scratch
+    # starts: none changes an orbit
+    for key in ("orbits", "meshes", "feasible", "start", "start_steps"):
         d["model"].pop(key, None)
     if not d["model"].get("heel"):         # heels that are no contacts change no orbit
         d["model"].pop("heel", None)

@@ -64,7 +64,8 @@ FLIGHT = "flight"
 STANCE_PHASE = "stance"
 FLAT = "flat"                 # stance with the contact's heel down too
 #: the phases a runner's step may have (stance, flight and others), each up to
-#: ``limits.max_step_time``: a step's time limit
+#: ``limits.max_step_time``: a step's time limit (a time budget, not a count of arcs: a
+#: controller's switches split a phase into several arcs, each its own mode)
 PHASES_PER_STEP = 4
 
 

@@ -53,7 +53,7 @@ def start_gait(p: RobotParams, *, guess=None, check_fd: bool = False, analyse: b
             return GaitStart(True, res, "Newton from the given guess", steps=steps,
                              kind="guess")
         fails.append(f"Newton from the given guess: {res.status.value}")
-    elif not from_scratch:
+    if not from_scratch:
         from .cache import cached_guess
         hit = cached_guess(p)
         if hit is not None:
