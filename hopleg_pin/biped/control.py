@@ -61,7 +61,7 @@ from .body import SIDES, load_body, rest_angles
 
 __all__ = ["RunningLaws", "GAINS"]
 
-_ROWS = [0, 2]     # world x and z
+_XZ = slice(0, 3, 2)   # world x and z, rows 0 and 2, as a slice: a view, cheaper than a list
 _TUCKED = "tucked"  # a flight's state: the leading knee and ankle at the swing rests
 
 #: the gains of the [controller] table: name -> unit
@@ -92,7 +92,12 @@ class _Dual:
 
     ``grad`` is an array, or for the laws' linear parts (a few coordinates, a gain each) a
     dict {coordinate: coefficient}, densified where it meets an array: the same numbers the
-    array arithmetic gives (x + 0 = x, c 0 = 0), at a fraction of its cost per operation."""
+    array arithmetic gives (x + 0 = x, c 0 = 0), at a fraction of its cost per operation.
+
+    The operators test ``type(o) is _Dual`` and scale a dict in place of calling the helpers
+    below for the commonest cases (a _Dual times or minus a float, a dict's): a torques
+    Jacobian makes some fifty of these numbers, each operation's Python calls a good part of
+    its cost (the numbers are those of the helpers' arithmetic)."""
 
     __slots__ = ("val", "grad")
 
@@ -100,7 +105,7 @@ class _Dual:
         self.val, self.grad = float(val), grad
 
     def __add__(self, o):
-        if isinstance(o, _Dual):
+        if type(o) is _Dual:
             return _Dual(self.val + o.val, _add(self.grad, o.grad))
         return _Dual(self.val + o, self.grad)
 
@@ -110,7 +115,7 @@ class _Dual:
         return _Dual(-self.val, _neg(self.grad))
 
     def __sub__(self, o):          # a - b is a + (-b) exactly, in one operation
-        if isinstance(o, _Dual):
+        if type(o) is _Dual:
             return _Dual(self.val - o.val, _sub(self.grad, o.grad))
         return _Dual(self.val - o, self.grad)
 
@@ -118,15 +123,17 @@ class _Dual:
         return _Dual(o - self.val, _neg(self.grad))
 
     def __mul__(self, o):
-        if isinstance(o, _Dual):
+        if type(o) is _Dual:
             return _Dual(self.val * o.val,
                          _add(_scale(o.grad, self.val), _scale(self.grad, o.val)))
-        return _Dual(self.val * o, _scale(self.grad, o))
+        g = self.grad
+        return _Dual(self.val * o, {i: o * c for i, c in g.items()} if type(g) is dict
+                     else o * g)
 
     __rmul__ = __mul__
 
     def __truediv__(self, o):
-        if isinstance(o, _Dual):
+        if type(o) is _Dual:
             return self * _Dual(1.0 / o.val, _scale(o.grad, -1.0 / o.val ** 2))
         return _Dual(self.val / o, _scale(self.grad, 1.0 / o))
 
@@ -203,7 +210,8 @@ class _Coordinates:
     __slots__ = ("x", "offset")
 
     def __init__(self, x, offset: int):
-        self.x, self.offset = x, offset
+        # a list: its items are Python floats, cheaper to index and to compute with
+        self.x, self.offset = x.tolist(), offset
 
     def __getitem__(self, i):
         return _Dual(self.x[i], {self.offset + i: 1.0})
@@ -222,6 +230,7 @@ class _At:
         self.q, self.v = self.q0, self.v0
         self._kinetic = None
         self._toe = {}                 # frame -> its kinematics with gradients (_toe)
+        self._points = {}              # frame -> its world (x, z) (_point)
         if grad:
             self.q = _Coordinates(self.q0, 0)
             self.v = _Coordinates(self.v0, len(q))
@@ -244,6 +253,11 @@ class RunningLaws:
         self.base = model.trans                  # (base_x, base_z): the hip's position
         m = model.model
         self._pitch_joint = m.getJointId("pitch")
+        # the model without gravity: RNEA's derivatives at (q, 0, v) on it are d(H v)/dq and
+        # H in one pass (with gravity, its derivatives would have to be subtracted: a pass)
+        self._no_gravity = pin.Model(m)
+        self._no_gravity.gravity = pin.Motion.Zero()
+        self._no_gravity_data = self._no_gravity.createData()
         if any(m.inertias[m.getJointId(b)].mass > 0.0 for b in model.params.model.translation):
             # the rigid rotation xi of _momentum moves every body but the base's sliders
             raise RobotError(f"{src}: model.mass: the base's sliders carry mass; allowed: "
@@ -314,13 +328,18 @@ class RunningLaws:
         return self._target(_At(q, v, False))
 
     def _kinetic(self, x):
-        """(H, H v, d(H v)/dq) at ``x`` (once per state): d(H v)/dq is RNEA's dq-derivative
-        at (q, 0, v) less the gravity's."""
+        """(H, H v, d(H v)/d(q, v)) at ``x`` (once per state): d(H v)/dq is RNEA's
+        dq-derivative at (q, 0, v) without gravity, d(H v)/dv = H (the two side by side,
+        n x 2n: the gradients of momenta (H v)_i, and xi^T H v, are its rows' combinations)."""
         if x._kinetic is None:
-            m, d, q, v = self.m.model, self.m.data, x.q0, x.v0
-            H = self.m.mass_matrix(q)
-            dHv = pin.computeRNEADerivatives(m, d, q, np.zeros(self.nq), v)[0].copy()
-            dHv -= pin.computeGeneralizedGravityDerivatives(m, d, q)
+            q, v, n = x.q0, x.v0, self.nq
+            dHv_dq, _, M = pin.computeRNEADerivatives(self._no_gravity, self._no_gravity_data,
+                                                      q, np.zeros(n), v)
+            # the same pass's d tau/d a is H (its upper triangle; no CRBA of its own); both
+            # are views of the data, copied
+            dHv = np.empty((n, 2 * n))
+            dHv[:, :n] = dHv_dq
+            H = dHv[:, n:] = self.m._symmetric(M)
             x._kinetic = (H, H @ v, dHv)
         return x._kinetic
 
@@ -334,21 +353,30 @@ class RunningLaws:
             m, d = self.m.model, self.m.data
             pin.computeForwardKinematicsDerivatives(m, d, x.q0, x.v0, np.zeros(self.nq))
             dvL_dq, JL = pin.getFrameVelocityDerivatives(m, d, f, pin.LOCAL)
-            pin.updateFramePlacement(m, d, f)
-            R = d.oMf[f].rotation
+            oMf = pin.updateFramePlacement(m, d, f)
+            R = oMf.rotation
             vL = pin.getFrameVelocity(m, d, f, pin.LOCAL).linear
-            J = R.dot(JL[:3])[_ROWS]
+            J = R[_XZ] @ JL[:3]
             dJv = R[0] @ (dvL_dq[:3] - pin.skew(vL) @ JL[3:])
-            k = x._toe[f] = (d.oMf[f].translation[_ROWS], J, dJv,
-                             d.oMi[self._pitch_joint].translation[_ROWS])
+            # copies (the data's placements are views, overwritten by the next pass)
+            k = x._toe[f] = (oMf.translation[_XZ].copy(), J, dJv,
+                             d.oMi[self._pitch_joint].translation[_XZ].copy())
         return k
+
+    def _point(self, x, f):
+        """The world (x, z) of the frame ``f`` at ``x`` (once per state and frame: the
+        placement and the momentum about the leading toe both read it)."""
+        p = x._points.get(f)
+        if p is None:
+            p = x._points[f] = self.m.point(x.q0, f)
+        return p
 
     def _energy(self, x, stance):
         T, U = self.m.energy(np.concatenate([x.q0, x.v0]))
         if x.grad:     # dT/dq = 1/2 v^T dH/dq v = 1/2 (d(H v)/dq)^T v, dU/dq = g, dT/dv = H v
-            _, Hv, dHv = self._kinetic(x)
+            n, (_, Hv, dHv) = self.nq, self._kinetic(x)
             g = pin.computeGeneralizedGravity(self.m.model, self.m.data, x.q0)
-            T = _Dual(T, np.concatenate([0.5 * dHv.T @ x.v0 + g, Hv]))
+            T = _Dual(T, np.concatenate([0.5 * dHv[:, :n].T @ x.v0 + g, Hv]))
         _, k, a = self.j[stance]
         q = x.q
         return T + U + 0.5 * self.kB * (q[a] - self.ankle_rest) ** 2 + \
@@ -367,8 +395,8 @@ class RunningLaws:
         bx = self.base[0]
         if not x.grad:
             return float(self.m.mass_matrix(x.q0)[bx] @ x.v0) / self.mass
-        H, Hv, dHv = self._kinetic(x)
-        return _Dual(Hv[bx] / self.mass, np.concatenate([dHv[bx], H[bx]]) / self.mass)
+        _, Hv, dHv = self._kinetic(x)
+        return _Dual(Hv[bx] / self.mass, dHv[bx] / self.mass)
 
     def _momentum(self, x, frame):
         q, v = x.q0, x.v0
@@ -377,12 +405,13 @@ class RunningLaws:
             hg = pin.computeCentroidalMomentum(m, d, q, v)
             G = d.com[0]
             vG = hg.linear / self.mass
-            p = self.m.point(q, frame)
+            p = self._point(x, frame)
             r = (G[0] - p[0], G[2] - p[1])
             return float(hg.angular[1] + self.mass * (r[1] * vG[0] - r[0] * vG[2]))
         # Pi = -xi^T H v, xi = (p_z - z_hip, x_hip - p_x, 1 on pitch): the rotation about p
         # (the hip, the pitch joint, moves with base_x and base_z alone)
-        H, Hv, dHv = self._kinetic(x)
+        # d Pi = -(xi^T d(H v) + (H v)^T d xi); H symmetric, xi^T H = (H xi)^T
+        _, Hv, dHv = self._kinetic(x)
         p, J, _, hip = self._point_kinematics(x, frame)
         bx, bz = self.base
         xi = np.zeros(self.nq)
@@ -390,8 +419,9 @@ class RunningLaws:
         dxi_bx, dxi_bz = J[1].copy(), -J[0]
         dxi_bx[bz] -= 1.0
         dxi_bz[bx] += 1.0
-        dq = -(xi @ dHv + Hv[bx] * dxi_bx + Hv[bz] * dxi_bz)
-        return _Dual(-xi @ Hv, np.concatenate([dq, -(H @ xi)]))
+        grad = xi @ dHv
+        grad[:self.nq] += Hv[bx] * dxi_bx + Hv[bz] * dxi_bz
+        return _Dual(-xi @ Hv, np.negative(grad, out=grad))
 
     def _target(self, x):
         return self.o.P_Pi * self._momentum(x, self.toe["r"]) - self.o.Kv
@@ -402,19 +432,21 @@ class RunningLaws:
         if not x.grad:
             G = pin.centerOfMass(m, d, q, v)
             vG = d.vcom[0]
-            T = self.m.point(q, self.toe[s])
+            T = self._point(x, self.toe[s])
             dT = self.m.point_jacobian(q, self.toe[s]) @ v
             return T[0], dT[0], G[0], vG[0]
         # m x_G' = (H v)[base_x]: the CoM's Jacobian row is H[base_x] / m
-        H, Hv, dHv = self._kinetic(x)
-        bx, z = self.base[0], np.zeros(self.nq)
+        _, Hv, dHv = self._kinetic(x)
+        bx, n = self.base[0], self.nq
         G = pin.centerOfMass(m, d, q)[0]
         p, Jp, dJv, _ = self._point_kinematics(x, self.toe[s])
         J = Jp[0]
-        return (_Dual(p[0], np.concatenate([J, z])),
-                _Dual(J @ v, np.concatenate([dJv, J])),
-                _Dual(G, np.concatenate([H[bx], z]) / self.mass),
-                _Dual(Hv[bx] / self.mass, np.concatenate([dHv[bx], H[bx]]) / self.mass))
+        dT, dTv, dG = np.zeros(2 * n), np.empty(2 * n), np.zeros(2 * n)
+        dT[:n] = dTv[n:] = J
+        dTv[:n] = dJv
+        dG[:n] = dHv[bx, n:] / self.mass
+        return (_Dual(p[0], dT), _Dual(J @ v, dTv), _Dual(G, dG),
+                _Dual(Hv[bx] / self.mass, dHv[bx] / self.mass))
 
     # ------------------------------------------------------------------ laws
     def _swing(self, tau, x, s):

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+from scipy.linalg import lapack
 
 from ..ground import PlaneGround, impact_projection
 from .description import RobotError, RobotParams
@@ -20,6 +21,7 @@ __all__ = ["RigidModel"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _ROWS = [0, 2]     # world x and z
+_XZ = slice(0, 3, 2)   # world x and z, rows 0 and 2, as a slice: a view, cheaper than a list
 
 
 def _cross(a, B) -> np.ndarray:
@@ -28,6 +30,24 @@ def _cross(a, B) -> np.ndarray:
 
 
 _PIN = np.eye(2)
+
+
+def _solve(K, B) -> np.ndarray:
+    """K^-1 b by LAPACK's gesv (what np.linalg.solve calls), without np.linalg.solve's
+    per-call overhead (~10 us, as much as the solve itself at these sizes: the KKT solve
+    runs at every right-hand side); a singular K raises LinAlgError as np.linalg.solve does
+    (the engine catches it). For one right-hand side only: scipy's LAPACK threads a
+    many-column solve, slow on a busy machine."""
+    _, _, x, info = lapack.dgesv(K, B)
+    if info != 0:
+        raise np.linalg.LinAlgError("Singular matrix")
+    return x
+
+
+def _held(P, A) -> np.ndarray:
+    """P A: the rows of A along the held directions P (A itself for a pinned point, P the
+    identity: a product saved at every KKT solve)."""
+    return A if P is _PIN else P @ A
 
 
 def _frames(frame) -> list:
@@ -136,7 +156,11 @@ class RigidModel:
                              f"and revolute joints, one coordinate each")
         self.data = m.createData()
         self.nq = m.nq
-        self._lower = np.tril_indices(m.nq, -1)
+        lower = np.tril_indices(m.nq, -1)
+        # the strictly lower triangle's flat indices and their mirrors' (a symmetric matrix
+        # from its upper triangle: one gather and one scatter, cheaper than 2-d fancy indexing)
+        self._lower_flat = np.ravel_multi_index(lower, (m.nq, m.nq))
+        self._upper_flat = np.ravel_multi_index(lower[::-1], (m.nq, m.nq))
         self._diag = np.diag_indices(m.nq)
         self.joint_names = [m.names[j] for j in range(1, m.njoints)]
         self.index = {name: m.idx_qs[m.getJointId(name)] for name in self.joint_names}
@@ -222,20 +246,25 @@ class RigidModel:
         """World (x, z) of a frame [m]."""
         pin.forwardKinematics(self.model, self.data, q)
         pin.updateFramePlacement(self.model, self.data, frame)
-        return self.data.oMf[frame].translation[_ROWS].copy()
+        return self.data.oMf[frame].translation[_XZ].copy()   # a view of data.oMf: copied
 
     def point_jacobian(self, q, frame: int) -> np.ndarray:
         """d(x, z)/dq of a frame (2 x nq)."""
         J = pin.computeFrameJacobian(self.model, self.data, q, frame, _LWA)
-        return J[_ROWS, :].copy()
+        return J[_XZ].copy()
 
     def com(self, q) -> np.ndarray:
         return pin.centerOfMass(self.model, self.data, q)[_ROWS].copy()
 
     def mass_matrix(self, q) -> np.ndarray:
-        H = pin.crba(self.model, self.data, q).copy()   # its upper triangle
-        H[self._lower] = H.T[self._lower]
-        return H
+        return self._symmetric(pin.crba(self.model, self.data, q))   # its upper triangle
+
+    def _symmetric(self, A) -> np.ndarray:
+        """A copy of ``A`` with its strictly lower triangle from its upper one."""
+        A = np.array(A, dtype=float, order="C")
+        flat = A.reshape(-1)                    # a view
+        flat[self._lower_flat] = flat[self._upper_flat]
+        return A
 
     def energy(self, x) -> tuple[float, float]:
         """(kinetic T, potential U) [J]; U = m g z_G with zero at z = 0."""
@@ -276,9 +305,8 @@ class RigidModel:
         m, d = self.model, self.data
         a = pin.aba(m, d, q, v, tau).copy()
         da_dq, da_dv, Minv = pin.computeABADerivatives(m, d, q, v, tau)
-        Minv = Minv.copy()                   # only its upper triangle is certain (data.Minv)
-        Minv[self._lower] = Minv.T[self._lower]
-        return a, da_dq.copy(), da_dv.copy(), Minv
+        # only Minv's upper triangle is certain (data.Minv)
+        return a, da_dq.copy(), da_dv.copy(), self._symmetric(Minv)
 
     def _kkt(self, q, v, tau, frame):
         """The KKT system of the contact ``frame`` (an id, pinned, or a tuple, see
@@ -290,14 +318,14 @@ class RigidModel:
         H = self.mass_matrix(q)
         b = pin.nonLinearEffects(m, d, q, v)
         J6 = np.vstack([pin.computeFrameJacobian(m, d, q, f, _LWA) for f, _ in frames])
-        J = np.vstack([P @ J6[6 * i:6 * i + 6][_ROWS] for i, (_, P) in enumerate(frames)])
+        J = np.vstack([_held(P, J6[6 * i:6 * i + 3:2]) for i, (_, P) in enumerate(frames)])
         pin.forwardKinematics(m, d, q, v, np.zeros(n))
-        Jdv = np.concatenate([P @ pin.getFrameClassicalAcceleration(m, d, f, _LWA).linear[_ROWS]
-                              for f, P in frames])
+        Jdv = np.concatenate([_held(P, pin.getFrameClassicalAcceleration(m, d, f, _LWA)
+                                    .linear[_XZ]) for f, P in frames])
         k = J.shape[0]
         K = np.zeros((n + k, n + k))
         K[:n, :n], K[:n, n:], K[n:, :n] = H, J.T, J
-        sol = np.linalg.solve(K, np.concatenate([tau - b, -Jdv]))
+        sol = _solve(K, np.concatenate([tau - b, -Jdv]))
         return sol[:n], -sol[n:], K, J6
 
     def pinned_acceleration(self, q, v, tau, frame: int | None = None
@@ -327,7 +355,9 @@ class RigidModel:
         # each contact force as an external force on its parent joint, in the joint's frame
         fext = [pin.Force.Zero() for _ in range(m.njoints)]
         world_fixed = np.zeros((n, n))    # J_p^T (w_k x f) summed over the contacts
-        starts = np.cumsum([0] + [len(P) for _, P in frames])
+        starts = [0]                      # each frame's first row in f (np.cumsum: ~5 us)
+        for _, P in frames:
+            starts.append(starts[-1] + len(P))
         for i, (fr, P) in enumerate(frames):
             fw = P.T @ f[starts[i]:starts[i + 1]]            # the world (x, z) force
             f3 = np.array([fw[0], 0.0, fw[1]])
@@ -360,8 +390,8 @@ class RigidModel:
                 c = R.dot(pin.getFrameClassicalAcceleration(m, d, fr, pin.LOCAL).linear)
                 dc_dq -= _cross(c, J6[6 * i + 3:6 * i + 6])
             rows = slice(n + starts[i], n + starts[i + 1])
-            rhs[rows, :n] = -P @ dc_dq[_ROWS]
-            rhs[rows, n:2 * n] = -P @ R.dot(dcL_dv)[_ROWS]
+            rhs[rows, :n] = -_held(P, dc_dq[_XZ])
+            rhs[rows, n:2 * n] = -_held(P, R[_XZ].dot(dcL_dv))
         # numpy's solve (scipy's LAPACK threads a many-column solve, slow on a busy machine)
         sol = np.linalg.solve(K, rhs)
         da, df = sol[:n], -sol[n:]
