@@ -57,11 +57,11 @@ import numpy as np
 import pinocchio as pin
 
 from ..robot.description import RobotError
+from ..robot.model import _XZ
 from .body import SIDES, load_body, rest_angles
 
 __all__ = ["RunningLaws", "GAINS"]
 
-_XZ = slice(0, 3, 2)   # world x and z, rows 0 and 2, as a slice: a view, cheaper than a list
 _TUCKED = "tucked"  # a flight's state: the leading knee and ankle at the swing rests
 
 #: the gains of the [controller] table: name -> unit

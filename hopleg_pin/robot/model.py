@@ -20,7 +20,6 @@ from .description import RobotError, RobotParams
 __all__ = ["RigidModel"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-_ROWS = [0, 2]     # world x and z
 _XZ = slice(0, 3, 2)   # world x and z, rows 0 and 2, as a slice: a view, cheaper than a list
 
 
@@ -254,7 +253,7 @@ class RigidModel:
         return J[_XZ].copy()
 
     def com(self, q) -> np.ndarray:
-        return pin.centerOfMass(self.model, self.data, q)[_ROWS].copy()
+        return pin.centerOfMass(self.model, self.data, q)[_XZ].copy()
 
     def mass_matrix(self, q) -> np.ndarray:
         return self._symmetric(pin.crba(self.model, self.data, q))   # its upper triangle

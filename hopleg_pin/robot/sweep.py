@@ -108,7 +108,6 @@ def _point(pt, kind, params: RobotParams) -> GaitPoint:
                      tuple(float(v) for v in state), kind, is_feasible(params, rec))
 
 
-
 def sweep_gait(params: RobotParams, path: str, lo: float, hi: float, step: float, guess, *,
                progress: Callable[[str], None] | None = None,
                counts: Callable[[int, int], None] | None = None) -> GaitSweep:
